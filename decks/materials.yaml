@@ -1,0 +1,32 @@
+# Materials of the study, defined once: every deck and every analysis reads them from here.
+# Paper Table 1 where it gives a value; the rest is a documented choice (README, "Deck translation").
+# Units: SI (kg/m3, Pa). Restitution is not listed: it comes from the restitution study's
+# mapping (decks/restitution.yaml, results/restitution/calibration.csv).
+materials:
+  sand:
+    density: 2600            # Table 1
+    youngs_modulus: 1.0e7    # Table 1 "effective modulus", taken as the material's Young's modulus
+    poisson_ratio: 0.3       # not in the paper
+    sliding_friction: 0.31   # Table 1 (Patil et al. 2010)
+    rolling_friction: 0.7    # Table 1; recalibrated by the repose study
+  rubber:
+    density: 1300            # Table 1
+    youngs_modulus: 1.0e5    # Table 1; below 5e6 Pa, so decks switch on soft_particles
+    poisson_ratio: 0.45      # not in the paper; rubber is nearly incompressible
+    sliding_friction: 0.6    # Table 1 (Patil et al. 2010)
+    rolling_friction: 0.6    # Table 1; recalibrated by the repose study
+  wall:                      # glass base and funnel walls
+    youngs_modulus: 1.0e6    # Table 1 "particle-wall stiffness k_w", taken as the wall's Young's modulus
+    poisson_ratio: 0.3       # not in the paper
+    sliding_friction: 0.405  # Table 1 particle-wall friction, used for every particle-wall pair
+    # rolling_friction left open: a particle-wall pair takes the particle's own value
+
+# Unlike particle pairs (sand-rubber): LIGGGHTS has no mixing rule; these rules are the choice.
+pair_rules:
+  restitution: min
+  sliding_friction: mean
+  rolling_friction: mean
+  cohesion_energy_density: mean
+# Explicit values override a rule, e.g.
+#   - {between: [sand, rubber], sliding_friction: 0.45}
+pairs: []

@@ -1,0 +1,4 @@
+# Default scale: what `snakemake --cores 2` reproduces.
+scale: default
+restitution:
+  zeta_points: 12

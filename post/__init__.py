@@ -1,0 +1,1 @@
+"""DEM calibration and validation workflow for granular mixtures: post-processing package."""

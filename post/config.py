@@ -1,0 +1,121 @@
+"""The study tables of ``decks/``, loaded and cross-checked together, for one scale.
+
+``load_tables(root, scale)`` is what the Snakefile calls at parse time (so ``snakemake -n``
+already fails on a bad table) and what every workflow command calls again: one loader, one
+set of checks. ``python -m post.config [--scale S]`` checks the tables from the shell.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from post.tables import TableError, case_ids, load_table, require_known
+
+__all__ = ["TableError", "load_tables", "measured_rebound", "sweep_zetas", "series_material"]
+
+TABLES = {
+    "materials": ("decks/materials.yaml", "materials"),
+    "restitution": ("decks/restitution.yaml", "restitution"),
+    "measured_restitution": ("decks/measured/restitution.yaml", "measured_restitution"),
+}
+
+
+def _check_materials(path: Path, table: dict) -> None:
+    names = table["materials"]
+    for pair in table["pairs"]:
+        case = "-".join(pair["between"])
+        for i, name in enumerate(pair["between"]):
+            require_known(path, case, f"between.{i}", name, names)
+
+
+def _check_restitution(path: Path, table: dict, materials: dict, measured: dict) -> None:
+    cal = table["calibration"]
+    case_ids(path, cal["cases"])
+    for case in cal["cases"]:
+        require_known(path, case["id"], "material", case["material"], materials["materials"])
+        if "density" not in materials["materials"][case["material"]]:
+            raise TableError(f"{path}: case {case['id']!r}: field 'material': material "
+                             f"{case['material']!r} has no density in decks/materials.yaml")
+        require_known(path, case["id"], "measured", case["measured"], measured["beads"])
+    case_ids(path, table["sweep"]["series"], what="series")
+    sweep = table["sweep"]
+    if sweep["zeta_max"] < sweep["zeta_min"]:
+        raise TableError(f"{path}: field 'sweep.zeta_max': {sweep['zeta_max']} is below zeta_min {sweep['zeta_min']}")
+    drop = table["drop_test"]
+    if drop["drop_height"] <= drop["bead_radius"]:
+        raise TableError(f"{path}: field 'drop_test.drop_height': {drop['drop_height']} m does not "
+                         f"exceed the bead radius {drop['bead_radius']} m")
+
+
+def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
+    """All study tables plus the scale, validated; raises `TableError` naming file, case, field."""
+    root = Path(root)
+    scale_path = root / "decks" / "scales" / f"{scale}.yaml"
+    if not scale_path.exists():
+        known = sorted(p.stem for p in (root / "decks" / "scales").glob("*.yaml"))
+        raise TableError(f"{scale_path}: unknown scale {scale!r} (known: {', '.join(known)})")
+    tables = {"scale": load_table(scale_path, "scale")}
+    for key, (rel, schema) in TABLES.items():
+        tables[key] = load_table(root / rel, schema)
+    _check_materials(root / TABLES["materials"][0], tables["materials"])
+    _check_restitution(root / TABLES["restitution"][0], tables["restitution"], tables["materials"],
+                       tables["measured_restitution"])
+    return tables
+
+
+def measured_rebound(measured: dict, bead: str) -> dict:
+    """Measured mean rebound of ``bead`` with its uncertainty, and Eq. (2)'s alpha (SI units).
+
+    Standard uncertainty of the mean: sd/sqrt(n) combined with the reading uncertainty;
+    alpha's uncertainty propagates those of h, H and r to first order.
+    """
+    from post.restitution import alpha_from_heights
+
+    b = measured["beads"][bead]
+    n = b["n_beads"] * b["drops_per_bead"]
+    h = b["rebound_mm"]["value"] * 1e-3
+    u_h = math.hypot(b["rebound_mm"]["sd_per_drop"] / math.sqrt(n), b["rebound_mm"]["reading_uncertainty"]) * 1e-3
+    big_h, u_big_h = measured["drop_height_mm"]["value"] * 1e-3, measured["drop_height_mm"]["uncertainty"] * 1e-3
+    r, u_r = measured["bead_radius_mm"]["value"] * 1e-3, measured["bead_radius_mm"]["uncertainty"] * 1e-3
+    alpha = alpha_from_heights(h, big_h, r)
+    d_h, d_big_h = 1.0 / (big_h - r), -alpha / (big_h - r)
+    d_r = (-(big_h - r) + (h - r)) / (big_h - r) ** 2
+    u_alpha = math.sqrt((d_h * u_h) ** 2 + (d_big_h * u_big_h) ** 2 + (d_r * u_r) ** 2)
+    return {"rebound_m": h, "rebound_u_m": u_h, "drop_height_m": big_h, "bead_radius_m": r,
+            "alpha": alpha, "alpha_u": u_alpha, "n_drops": n}
+
+
+def sweep_zetas(tables: dict) -> list[float]:
+    """The damping ratios of the Figure 5 sweep at this scale (evenly spaced, both ends included)."""
+    sweep, n = tables["restitution"]["sweep"], tables["scale"]["restitution"]["zeta_points"]
+    return [sweep["zeta_min"] + (sweep["zeta_max"] - sweep["zeta_min"]) * i / (n - 1) for i in range(n)]
+
+
+def series_material(sweep: dict, series: dict) -> dict:
+    """Material dict of a Figure 5 series (Young's modulus from G and nu when G is given)."""
+    from post.materials import youngs_from_shear
+
+    youngs = series.get("youngs_modulus") or youngs_from_shear(series["shear_modulus"], series["poisson_ratio"])
+    return {"density": series["density"], "youngs_modulus": youngs, "poisson_ratio": series["poisson_ratio"],
+            **sweep["friction"]}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m post.config", description="Check the study tables.")
+    parser.add_argument("--root", default=".")
+    parser.add_argument("--scale", default="default")
+    args = parser.parse_args(argv)
+    try:
+        load_tables(args.root, args.scale)
+    except TableError as err:
+        print(err, file=sys.stderr)
+        return 2
+    print(f"tables OK (scale {args.scale})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,175 @@
+"""One way to run LIGGGHTS: render a deck from its template, run the real binary, check the run.
+
+A run fails (`LiggghtsError`, with the tail of the screen output in the message) on a non-zero
+exit, an ``ERROR`` line, lost atoms, NaN in the thermo output, or a time step above the allowed
+fraction of the Rayleigh time (the ``ts[1]`` thermo column of ``fix check/timestep/gran``).
+LIGGGHTS loses its error messages on abort unless its screen goes to stdout, so the screen is
+captured from stdout (``screen.txt``) and the log is kept beside it (``log.txt``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jinja2
+
+__all__ = ["LiggghtsError", "RunResult", "render_deck", "run_liggghts", "parse_thermo", "TEMPLATES"]
+
+TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
+
+
+class LiggghtsError(RuntimeError):
+    """A LIGGGHTS run failed or produced an invalid result."""
+
+
+@dataclass
+class RunResult:
+    """What a finished run left behind; ``thermo`` holds one dict of columns per ``run``."""
+
+    workdir: Path
+    screen: Path
+    log: Path
+    wall_time_s: float
+    thermo: list[dict[str, list[float]]] = field(default_factory=list)
+
+    def last(self, column: str) -> float:
+        """The last value of a thermo column."""
+        for block in reversed(self.thermo):
+            if block.get(column):
+                return block[column][-1]
+        raise KeyError(column)
+
+
+def render_deck(template: str, context: dict, path: str | Path) -> Path:
+    """Render ``templates/<template>`` with ``context`` into ``path``; undefined names are errors."""
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(TEMPLATES),
+        undefined=jinja2.StrictUndefined,
+        keep_trailing_newline=True,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
+    env.filters["num"] = lambda x: repr(float(x)) if not float(x).is_integer() or abs(x) >= 1e6 else str(int(x))
+    env.filters["nums"] = lambda xs: " ".join(env.filters["num"](x) for x in xs)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(env.get_template(template).render(**context))
+    return path
+
+
+def parse_thermo(text: str) -> list[dict[str, list[float]]]:
+    """Thermo blocks of a LIGGGHTS screen/log: one {column: values} per ``run`` command."""
+    blocks, columns = [], None
+    for line in text.splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            columns = words
+            blocks.append({c: [] for c in columns})
+        elif columns and line.startswith("Loop time"):
+            columns = None
+        elif columns and len(words) == len(columns):
+            try:
+                values = [float(w) for w in words]
+            except ValueError:
+                continue
+            for c, v in zip(columns, values):
+                blocks[-1][c].append(v)
+    return blocks
+
+
+def _command(deck: Path, log: Path, ranks: int) -> list[str]:
+    binary = shutil.which("liggghts")
+    if binary is None:
+        raise LiggghtsError("liggghts not found on PATH (apt-get install liggghts)")
+    cmd = [binary, "-in", deck.name, "-log", log.name, "-nocite"]
+    if ranks > 1:
+        mpirun = ["mpirun", "-np", str(ranks)]
+        if os.geteuid() == 0:
+            mpirun.append("--allow-run-as-root")
+        cmd = mpirun + cmd
+    return ["stdbuf", "-o0", "-e0"] + cmd if shutil.which("stdbuf") else cmd
+
+
+def _tail(path: Path, lines: int = 25) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no output)"
+
+
+def run_liggghts(
+    deck: str | Path,
+    ranks: int = 1,
+    rayleigh_limit: float | None = None,
+    expected_atoms: int | None = None,
+    progress_every_s: float = 30.0,
+    label: str = "",
+) -> RunResult:
+    """Run ``deck`` with LIGGGHTS in the deck's own directory and check the run.
+
+    ``rayleigh_limit`` is the largest allowed time step as a fraction of the Rayleigh time
+    (checked against the ``ts[1]`` thermo column when the deck prints it); ``expected_atoms``
+    is checked against the last ``Atoms`` column. Every ``progress_every_s`` seconds the latest
+    thermo line goes to stderr, so a long run shows progress.
+    """
+    deck = Path(deck).resolve()
+    workdir = deck.parent
+    screen, log = workdir / "screen.txt", workdir / "log.txt"
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    start = last_report = time.monotonic()
+    last_line = ""
+    with open(screen, "w") as out:
+        proc = subprocess.Popen(
+            _command(deck, log, ranks), cwd=workdir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+            text=True, errors="replace", env=env,
+        )
+        try:
+            for line in proc.stdout:
+                out.write(line)
+                words = line.split()
+                if words and words[0].isdigit() and len(words) > 2:
+                    last_line = line.strip()
+                if progress_every_s and time.monotonic() - last_report > progress_every_s and last_line:
+                    print(f"[{label or deck.name} {time.monotonic() - start:.0f} s] {last_line}", file=sys.stderr)
+                    last_report = time.monotonic()
+            code = proc.wait()
+        except BaseException:
+            proc.kill()
+            proc.wait()
+            raise
+    wall = time.monotonic() - start
+    text = screen.read_text(errors="replace")
+
+    def fail(why: str) -> None:
+        raise LiggghtsError(f"LIGGGHTS run {deck} failed: {why}\n--- last lines of {screen} ---\n{_tail(screen)}")
+
+    errors = [line for line in text.splitlines() if line.lstrip().startswith("ERROR")]
+    if errors:
+        fail(errors[0].strip())
+    if code != 0:
+        fail(f"exit status {code}")
+    thermo = parse_thermo(text)
+    for block in thermo:
+        for column, values in block.items():
+            if any(math.isnan(v) or math.isinf(v) for v in values):
+                fail(f"NaN or inf in thermo column {column!r}")
+    result = RunResult(workdir, screen, log, wall, thermo)
+    if rayleigh_limit is not None:
+        fractions = [v for block in thermo for v in block.get("ts[1]", [])]
+        if fractions and max(fractions) > rayleigh_limit:
+            fail(f"time step is {max(fractions):.3g} of the Rayleigh time, above the limit {rayleigh_limit}")
+    if expected_atoms is not None:
+        try:
+            atoms = int(result.last("Atoms"))
+        except KeyError:
+            atoms = None
+        if atoms is not None and atoms != expected_atoms:
+            fail(f"{atoms} atoms at the end, {expected_atoms} expected (particles lost)")
+    return result

@@ -1,0 +1,754 @@
+"""Angle of repose of a settled heap of spheres, by two independent methods.
+
+Input everywhere: particle centres ``positions`` (N, 3) and ``radii`` (N,) in
+metres of a heap resting on a horizontal base at ``z = base_z``, poured from a
+funnel whose axis is the vertical line through ``center = (cx, cy)``.  Angles
+are in degrees.
+
+Circle slicing (the paper's method, Wang, Deng & Taheri, Figure 7)
+-------------------------------------------------------------------
+Two horizontal planes cut the heap, one near its bottom and one at 80 % of its
+apex height.  On each plane, circles centred on the funnel axis with equally
+increasing radius (IDs 1, 2, ..., as in the paper) count
+
+* C1, the particles "sitting on the circular plane": cut by the plane
+  (``|z - z_plane| < r``) with their centre inside the circle (distance from
+  the axis ``d < rho``);
+* C2, the particles cut by the plane whose section circle, of radius
+  ``s = sqrt(r**2 - (z - z_plane)**2)``, crosses the circle's periphery
+  (``|d - rho| < s``).
+
+The sphere-intersecting frequency is C1/C2 (NaN where C2 = 0).  The circle
+picked on each plane gives the heap radius there, and
+``tan(angle) = (z_upper - z_lower) / (R_lower - R_upper)``.
+
+The paper leaves room for interpretation; the choices made here, all keyword
+parameters of :func:`slicing_angle` / :func:`measure_repose`, are:
+
+* **Apex height** (``apex_radius``, ``apex_rank``): the ``apex_rank``-th
+  highest particle top (z + r) among particles whose centre is within
+  ``apex_radius`` of the axis (default: 3rd highest within 4 mean radii).  A
+  single particle perched on the tip does not move it, and particles off the
+  axis do not count.  The upper plane is at ``base_z + 0.8 * (apex - base_z)``
+  (``upper_fraction``).  The slicing angle depends on the apex only through
+  the height of the upper plane, so an apex estimate one particle too low
+  costs nothing.
+* **Lower plane** "at the pile's bottom" (``lower_offset``): one mean particle
+  radius above the base, where it cuts every particle resting on the base (a
+  plane at the base itself cuts no sphere).
+* **Picking the circle** (``circle_rule``, ``min_c2_fraction``).  On a plane
+  cutting a disc of radius R_p through the packing, C1 grows like rho**2 up to
+  the edge and then saturates, while C2 grows like rho (a ring of sections of
+  width ~2s) and falls to zero over the last section widths past the edge.  So
+  C1/C2 rises steadily with rho and shoots up outside the heap where C2 -> 0.
+  The default rule ``"frequency"`` takes the circle with the largest C1/C2
+  among those whose C2 is at least ``min_c2_fraction`` (0.5) of the plane's
+  maximum C2: the outermost circle that still cuts at least half as many
+  particles as the busiest one, i.e. the half-height of C2's falling edge,
+  which is where the centres stop, R_p.  Alternatives kept for comparison:
+  ``"max_c2"`` (the paper's words, "intersects the maximum number of
+  particles": the top of C2's plateau, which sits about one section width
+  inside the edge and wanders along the plateau with counting noise), and
+  ``"max_frequency"`` (a pure argmax of C1/C2: a circle beyond the heap that
+  cuts one or two stray sections, useless).  On the synthetic cones of
+  ``tests/test_repose_geometry.py`` (25, 30, 35 degrees, rough surface) the
+  default measures the angle within about 0.5 degree; ``"max_c2"`` is
+  biased and noisier, ``"max_frequency"`` is off by many degrees (see the
+  test report).
+* **Circle spacing** (``circle_step``): a quarter of the mean particle radius,
+  fine enough that the discretisation of R_lower and R_upper costs < 0.2
+  degree.
+
+Cone fit (an independent check)
+-------------------------------
+The heap's top surface is sampled by the highest particle top in bins of
+``bin_width`` (default two mean diameters) in distance from the axis and of
+about the same arc length around it (so every bin covers about the same area
+and the highest particle is drawn from a similar number of surface particles
+at every radius; with whole annuli the outer ones would sample more particles
+and their maximum would sit higher).  Per annulus the median of these surface
+heights is the profile.  Annuli whose profile height lies between 20 % and 80 %
+of the apex height above the base (``fit_range``) are kept (no tip, no toe),
+and a straight line ``z_top = intercept + slope * d`` is fitted by least
+squares to their surface particles; ``angle = atan(-slope)``.  Residuals are
+returned.
+
+Scattered particles
+-------------------
+:func:`split_heap` keeps the connected body of the heap: particles in contact
+(surface gap below ``contact_gap``, default half the mean radius) form a
+graph, and the heap is the component holding the particle nearest to the
+point (cx, cy, base_z).  Both methods use only these particles.  Particles that
+bounced away, or that are still in the air, are "scattered".
+
+Command line::
+
+    python -m post.repose DUMP [--center X Y] [--base-z Z] [--json] [--plot OUT.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "DumpError",
+    "ReposeResult",
+    "SlicingMeasurement",
+    "ConeFit",
+    "read_dump",
+    "split_heap",
+    "apex_height",
+    "slicing_counts",
+    "sphere_intersecting_frequency",
+    "pick_circle",
+    "slicing_angle",
+    "cone_fit_angle",
+    "measure_repose",
+    "plot_slicing",
+    "main",
+]
+
+CIRCLE_RULES = ("frequency", "max_c2", "max_frequency")
+
+
+class DumpError(ValueError):
+    """A particle dump that cannot be read or holds no usable heap."""
+
+
+# --------------------------------------------------------------------------- input
+
+
+def read_dump(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Read a LIGGGHTS particle dump.
+
+    Accepts a legacy VTK file (``.vtk``, e.g. from ``dump custom/vtk``) or a
+    VTK XML PolyData / UnstructuredGrid (``.vtp``, ``.vtu``) whose points are
+    the particle centres, with a point array ``radius`` and optionally
+    ``type``.
+
+    Returns ``positions`` (N, 3) float64 m, ``radii`` (N,) float64 m and
+    ``types`` (N,) int (all 0 when the dump has no ``type`` array).  Raises
+    ``FileNotFoundError`` for a missing file and :class:`DumpError` for
+    anything else that is not a usable dump.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    suffix = path.suffix.lower()
+    if suffix not in (".vtk", ".vtp", ".vtu"):
+        raise DumpError(f"{path}: not a VTK dump (expected .vtk, .vtp or .vtu)")
+    with open(path, "rb") as handle:
+        head = handle.read(256)
+    if suffix == ".vtk" and not head.startswith(b"# vtk DataFile"):
+        raise DumpError(f"{path}: not a legacy VTK file (no '# vtk DataFile' header)")
+    if suffix != ".vtk" and b"<VTKFile" not in head:
+        raise DumpError(f"{path}: not a VTK XML file (no <VTKFile> element)")
+
+    import pyvista as pv
+    import vtk
+
+    # VTK reports broken files on stderr itself; keep the CLI to one line.
+    vtk.vtkObject.GlobalWarningDisplayOff()
+    try:
+        mesh = pv.read(str(path))
+    except Exception as error:  # VTK readers raise assorted exception types
+        raise DumpError(f"{path}: unreadable VTK file ({error})") from None
+    finally:
+        vtk.vtkObject.GlobalWarningDisplayOn()
+    if not hasattr(mesh, "points") or mesh.points is None:
+        raise DumpError(f"{path}: no particle positions")
+    positions = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+    if "radius" not in mesh.point_data:
+        raise DumpError(f"{path}: no point array 'radius' (arrays: {list(mesh.point_data.keys())})")
+    radii = np.asarray(mesh.point_data["radius"], dtype=np.float64).reshape(-1)
+    if "type" in mesh.point_data:
+        types = np.rint(np.asarray(mesh.point_data["type"], dtype=np.float64).reshape(-1)).astype(int)
+    else:
+        types = np.zeros(len(positions), dtype=int)
+    if len(radii) != len(positions):
+        raise DumpError(f"{path}: 'radius' has {len(radii)} values for {len(positions)} points")
+    return positions, radii, types
+
+
+# --------------------------------------------------------------------------- heap
+
+
+def _check_particles(positions, radii) -> tuple[np.ndarray, np.ndarray]:
+    positions = np.asarray(positions, dtype=np.float64)
+    radii = np.asarray(radii, dtype=np.float64)
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ValueError(f"positions: expected shape (N, 3), got {positions.shape}")
+    if radii.shape != (len(positions),):
+        raise ValueError(f"radii: expected shape ({len(positions)},), got {radii.shape}")
+    if len(radii) == 0:
+        raise ValueError("no particles")
+    if not (np.all(np.isfinite(positions)) and np.all(np.isfinite(radii))):
+        raise ValueError("positions and radii must be finite")
+    if np.any(radii <= 0):
+        raise ValueError("radii must be positive")
+    return positions, radii
+
+
+def _distance_from_axis(positions: np.ndarray, center) -> np.ndarray:
+    cx, cy = (float(c) for c in center)
+    return np.hypot(positions[:, 0] - cx, positions[:, 1] - cy)
+
+
+def split_heap(positions, radii, center=(0.0, 0.0), base_z=0.0, contact_gap=None) -> np.ndarray:
+    """Boolean mask (N,) of the particles forming the connected heap.
+
+    Two particles are in contact when the gap between their surfaces is at
+    most ``contact_gap`` (m; default half the mean radius, generous for a
+    settled DEM packing where contacts overlap).  The heap is the connected
+    component of this contact graph that holds the particle nearest to the
+    point (cx, cy, base_z), the bottom of the funnel axis.  Everything else
+    (particles that bounced off the heap, particles in flight) is scattered.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    positions, radii = _check_particles(positions, radii)
+    gap = 0.5 * float(np.mean(radii)) if contact_gap is None else float(contact_gap)
+    if gap < 0:
+        raise ValueError(f"contact_gap: must be non-negative, got {gap}")
+    tree = cKDTree(positions)
+    pairs = tree.query_pairs(2.0 * float(radii.max()) + gap, output_type="ndarray")
+    if len(pairs):
+        separation = np.linalg.norm(positions[pairs[:, 0]] - positions[pairs[:, 1]], axis=1)
+        pairs = pairs[separation <= radii[pairs[:, 0]] + radii[pairs[:, 1]] + gap]
+    n = len(positions)
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    foot = np.array([center[0], center[1], base_z], dtype=np.float64)
+    seed = int(np.argmin(np.linalg.norm(positions - foot, axis=1)))
+    return labels == labels[seed]
+
+
+def apex_height(positions, radii, center=(0.0, 0.0), apex_radius=None, apex_rank=3) -> float:
+    """Robust apex height z (m): the ``apex_rank``-th highest particle top (z + r).
+
+    Only particles whose centre lies within ``apex_radius`` (m; default four
+    mean radii) of the axis count; if fewer than ``apex_rank`` do, the lowest
+    of them is used.
+    """
+    positions, radii = _check_particles(positions, radii)
+    radius = 4.0 * float(np.mean(radii)) if apex_radius is None else float(apex_radius)
+    near = _distance_from_axis(positions, center) <= radius
+    if not np.any(near):
+        raise ValueError(f"no particle within apex_radius = {radius:.4g} m of the axis")
+    tops = np.sort(positions[near, 2] + radii[near])[::-1]
+    return float(tops[min(int(apex_rank), len(tops)) - 1])
+
+
+# --------------------------------------------------------------------------- slicing
+
+
+def slicing_counts(positions, radii, z_plane, circle_radii, center=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Counts C1 and C2 (each (K,) int) for circles of radii ``circle_radii`` (K,) m.
+
+    On the horizontal plane ``z = z_plane`` (m), C1[k] counts the particles cut
+    by the plane whose centre lies within ``circle_radii[k]`` of the axis; C2[k]
+    the particles cut by the plane whose section circle crosses that circle.
+    """
+    positions, radii = _check_particles(positions, radii)
+    rho = np.asarray(circle_radii, dtype=np.float64)
+    offset = positions[:, 2] - float(z_plane)
+    cut = np.abs(offset) < radii
+    d = _distance_from_axis(positions[cut], center)
+    section = np.sqrt(radii[cut] ** 2 - offset[cut] ** 2)
+    c1 = np.searchsorted(np.sort(d), rho, side="left")
+    # |d - rho| < s  <=>  d - s < rho < d + s
+    entered = np.searchsorted(np.sort(d - section), rho, side="left")
+    left = np.searchsorted(np.sort(d + section), rho, side="right")
+    return c1.astype(int), (entered - left).astype(int)
+
+
+def sphere_intersecting_frequency(c1, c2) -> np.ndarray:
+    """The paper's frequency C1/C2, (K,) float, NaN where C2 = 0."""
+    c1 = np.asarray(c1, dtype=np.float64)
+    c2 = np.asarray(c2, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(c2 > 0, c1 / np.where(c2 > 0, c2, 1.0), np.nan)
+
+
+def pick_circle(c1, c2, circle_rule="frequency", min_c2_fraction=0.5) -> int:
+    """Index (0-based) of the circle marking the heap's edge on one plane.
+
+    ``circle_rule``: ``"frequency"`` (default) the largest C1/C2 among circles
+    with C2 >= ``min_c2_fraction`` * max(C2); ``"max_c2"`` the largest C2;
+    ``"max_frequency"`` the largest C1/C2 overall.  See the module docstring.
+    """
+    c2 = np.asarray(c2)
+    if c2.size == 0 or c2.max() <= 0:
+        raise ValueError("no circle cuts any particle")
+    if circle_rule == "max_c2":
+        return int(np.argmax(c2))
+    frequency = sphere_intersecting_frequency(c1, c2)
+    if circle_rule == "max_frequency":
+        return int(np.nanargmax(frequency))
+    if circle_rule != "frequency":
+        raise ValueError(f"circle_rule: expected one of {CIRCLE_RULES}, got {circle_rule!r}")
+    eligible = c2 >= min_c2_fraction * c2.max()
+    return int(np.nanargmax(np.where(eligible, frequency, np.nan)))
+
+
+@dataclass(frozen=True)
+class SlicingMeasurement:
+    """Result of the circle-slicing method; lengths in m (absolute z), angle in degrees.
+
+    ``circle_radii`` (K,) are the radii of circles 1..K; ``c1_*``, ``c2_*`` (K,)
+    the counts on each plane.  ``circle_id_*`` are 1-based like the paper's.
+    """
+
+    angle_deg: float
+    apex_z: float
+    z_lower: float
+    z_upper: float
+    r_lower: float
+    r_upper: float
+    circle_id_lower: int
+    circle_id_upper: int
+    circle_radii: np.ndarray
+    c1_lower: np.ndarray
+    c2_lower: np.ndarray
+    c1_upper: np.ndarray
+    c2_upper: np.ndarray
+    circle_rule: str
+
+    @property
+    def frequency_lower(self) -> np.ndarray:
+        return sphere_intersecting_frequency(self.c1_lower, self.c2_lower)
+
+    @property
+    def frequency_upper(self) -> np.ndarray:
+        return sphere_intersecting_frequency(self.c1_upper, self.c2_upper)
+
+
+def slicing_angle(
+    positions,
+    radii,
+    center=(0.0, 0.0),
+    base_z=0.0,
+    *,
+    apex_z=None,
+    apex_radius=None,
+    apex_rank=3,
+    upper_fraction=0.8,
+    lower_offset=None,
+    circle_step=None,
+    circle_rule="frequency",
+    min_c2_fraction=0.5,
+) -> SlicingMeasurement:
+    """Angle of repose by the paper's circle slicing (see the module docstring).
+
+    ``positions`` (N, 3) and ``radii`` (N,) in m should be the heap only (see
+    :func:`split_heap`).  ``apex_z`` (m) defaults to :func:`apex_height`;
+    ``lower_offset`` (m, lower plane above ``base_z``) to the mean radius;
+    ``circle_step`` (m) to a quarter of the mean radius.
+    """
+    positions, radii = _check_particles(positions, radii)
+    mean_radius = float(np.mean(radii))
+    if apex_z is None:
+        apex_z = apex_height(positions, radii, center, apex_radius, apex_rank)
+    z_lower = base_z + (mean_radius if lower_offset is None else float(lower_offset))
+    z_upper = base_z + float(upper_fraction) * (apex_z - base_z)
+    if not z_upper > z_lower:
+        raise ValueError(
+            f"heap too flat: upper plane z = {z_upper:.4g} m is not above the lower plane z = {z_lower:.4g} m"
+        )
+    step = 0.25 * mean_radius if circle_step is None else float(circle_step)
+    reach = float(np.max(_distance_from_axis(positions, center) + radii))
+    circle_radii = step * np.arange(1, int(math.ceil(reach / step)) + 2)
+    c1_lower, c2_lower = slicing_counts(positions, radii, z_lower, circle_radii, center)
+    c1_upper, c2_upper = slicing_counts(positions, radii, z_upper, circle_radii, center)
+    try:
+        i_lower = pick_circle(c1_lower, c2_lower, circle_rule, min_c2_fraction)
+    except ValueError:
+        raise ValueError(f"the lower plane z = {z_lower:.4g} m cuts no particle") from None
+    try:
+        i_upper = pick_circle(c1_upper, c2_upper, circle_rule, min_c2_fraction)
+    except ValueError:
+        raise ValueError(f"the upper plane z = {z_upper:.4g} m cuts no particle") from None
+    r_lower, r_upper = float(circle_radii[i_lower]), float(circle_radii[i_upper])
+    angle = math.degrees(math.atan2(z_upper - z_lower, r_lower - r_upper))
+    return SlicingMeasurement(
+        angle_deg=angle,
+        apex_z=float(apex_z),
+        z_lower=float(z_lower),
+        z_upper=float(z_upper),
+        r_lower=r_lower,
+        r_upper=r_upper,
+        circle_id_lower=i_lower + 1,
+        circle_id_upper=i_upper + 1,
+        circle_radii=circle_radii,
+        c1_lower=c1_lower,
+        c2_lower=c2_lower,
+        c1_upper=c1_upper,
+        c2_upper=c2_upper,
+        circle_rule=circle_rule,
+    )
+
+
+# --------------------------------------------------------------------------- cone fit
+
+
+@dataclass(frozen=True)
+class ConeFit:
+    """Result of the cone fit; lengths in m (absolute z), angle in degrees.
+
+    The fitted surface line is ``z_top = intercept + slope * d`` with ``d`` the
+    distance from the axis.  ``radii``/``heights`` (M,) are the surface
+    particles used (distance from the axis, top z) and ``residuals`` (M,) their
+    heights minus the line.  ``profile_radii``/``profile_heights`` (A,) are the
+    median surface per annulus, all annuli, for plotting; ``z_min``/``z_max``
+    the height window of the annuli kept.
+    """
+
+    angle_deg: float
+    slope: float
+    intercept: float
+    z_min: float
+    z_max: float
+    radii: np.ndarray
+    heights: np.ndarray
+    residuals: np.ndarray
+    profile_radii: np.ndarray
+    profile_heights: np.ndarray
+
+    @property
+    def rms_residual(self) -> float:
+        return float(np.sqrt(np.mean(self.residuals**2)))
+
+
+def cone_fit_angle(
+    positions,
+    radii,
+    center=(0.0, 0.0),
+    base_z=0.0,
+    *,
+    apex_z=None,
+    apex_radius=None,
+    apex_rank=3,
+    bin_width=None,
+    fit_range=(0.2, 0.8),
+) -> ConeFit:
+    """Angle of repose from a straight line fitted to the heap's top surface.
+
+    ``positions`` (N, 3) and ``radii`` (N,) in m, the heap only.  ``bin_width``
+    (m, default two mean diameters) sets the annuli and sectors;
+    ``fit_range`` the window of profile heights kept, as fractions of the apex
+    height above ``base_z``.  See the module docstring.
+    """
+    positions, radii = _check_particles(positions, radii)
+    mean_radius = float(np.mean(radii))
+    if apex_z is None:
+        apex_z = apex_height(positions, radii, center, apex_radius, apex_rank)
+    width = 4.0 * mean_radius if bin_width is None else float(bin_width)
+    cx, cy = (float(c) for c in center)
+    dx, dy = positions[:, 0] - cx, positions[:, 1] - cy
+    d = np.hypot(dx, dy)
+    tops = positions[:, 2] + radii
+
+    ring = np.floor(d / width).astype(np.int64)
+    n_sectors = np.maximum(1, np.round(2.0 * np.pi * (ring + 0.5))).astype(np.int64)
+    phi = np.mod(np.arctan2(dy, dx), 2.0 * np.pi)
+    sector = np.minimum((phi / (2.0 * np.pi) * n_sectors).astype(np.int64), n_sectors - 1)
+    bin_id = ring * (int(n_sectors.max()) + 1) + sector
+    # highest top per bin: sort by bin, then by descending top; first of each bin
+    order = np.lexsort((-tops, bin_id))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = bin_id[order][1:] != bin_id[order][:-1]
+    surface = order[first]
+    surface_ring = ring[surface]
+
+    rings = np.unique(surface_ring)
+    profile_radii = np.array([np.median(d[surface[surface_ring == k]]) for k in rings])
+    profile_heights = np.array([np.median(tops[surface[surface_ring == k]]) for k in rings])
+    lo, hi = fit_range
+    z_min = base_z + float(lo) * (apex_z - base_z)
+    z_max = base_z + float(hi) * (apex_z - base_z)
+    kept_rings = rings[(profile_heights >= z_min) & (profile_heights <= z_max)]
+    used = surface[np.isin(surface_ring, kept_rings)]
+    if len(kept_rings) < 2 or len(used) < 3:
+        raise ValueError(
+            f"too few surface annuli between {lo:.0%} and {hi:.0%} of the apex height for a cone fit"
+        )
+    x, y = d[used], tops[used]
+    design = np.column_stack([np.ones_like(x), x])
+    (intercept, slope), *_ = np.linalg.lstsq(design, y, rcond=None)
+    return ConeFit(
+        angle_deg=math.degrees(math.atan(-slope)),
+        slope=float(slope),
+        intercept=float(intercept),
+        z_min=float(z_min),
+        z_max=float(z_max),
+        radii=x,
+        heights=y,
+        residuals=y - (intercept + slope * x),
+        profile_radii=profile_radii,
+        profile_heights=profile_heights,
+    )
+
+
+# --------------------------------------------------------------------------- both
+
+
+@dataclass(frozen=True)
+class ReposeResult:
+    """Angle of repose by both methods for one heap; lengths in m, angles in degrees.
+
+    ``slicing`` holds the planes, chosen circles, circle radii and counts
+    (frequencies via ``slicing.frequency_lower/upper``); ``cone_fit`` the
+    fitted line and residuals.  ``n_heap``/``n_scattered`` are the particle
+    counts from :func:`split_heap`; ``methods_disagree`` is set when the two
+    angles differ by more than ``disagreement_threshold_deg``.
+    """
+
+    angle_slicing_deg: float
+    angle_conefit_deg: float
+    apex_z: float
+    base_z: float
+    center: tuple[float, float]
+    n_heap: int
+    n_scattered: int
+    methods_disagree: bool
+    disagreement_threshold_deg: float
+    slicing: SlicingMeasurement
+    cone_fit: ConeFit
+
+    def to_dict(self) -> dict:
+        """Scalar summary, JSON-serialisable (metres, degrees)."""
+        s, c = self.slicing, self.cone_fit
+        return {
+            "angle_slicing_deg": self.angle_slicing_deg,
+            "angle_conefit_deg": self.angle_conefit_deg,
+            "methods_disagree": self.methods_disagree,
+            "disagreement_threshold_deg": self.disagreement_threshold_deg,
+            "apex_z": self.apex_z,
+            "apex_height": self.apex_z - self.base_z,
+            "base_z": self.base_z,
+            "center": list(self.center),
+            "z_lower": s.z_lower,
+            "z_upper": s.z_upper,
+            "r_lower": s.r_lower,
+            "r_upper": s.r_upper,
+            "circle_id_lower": s.circle_id_lower,
+            "circle_id_upper": s.circle_id_upper,
+            "circle_step": float(s.circle_radii[0]),
+            "circle_rule": s.circle_rule,
+            "conefit_slope": c.slope,
+            "conefit_intercept": c.intercept,
+            "conefit_z_min": c.z_min,
+            "conefit_z_max": c.z_max,
+            "conefit_rms_residual": c.rms_residual,
+            "conefit_n_surface": int(len(c.radii)),
+            "n_heap": self.n_heap,
+            "n_scattered": self.n_scattered,
+        }
+
+
+def measure_repose(
+    positions,
+    radii,
+    center=(0.0, 0.0),
+    base_z=0.0,
+    *,
+    contact_gap=None,
+    apex_radius=None,
+    apex_rank=3,
+    upper_fraction=0.8,
+    lower_offset=None,
+    circle_step=None,
+    circle_rule="frequency",
+    min_c2_fraction=0.5,
+    bin_width=None,
+    fit_range=(0.2, 0.8),
+    disagreement_threshold_deg=1.5,
+) -> ReposeResult:
+    """Split off scattered particles, then measure the angle by both methods.
+
+    ``positions`` (N, 3) and ``radii`` (N,) in m; ``center`` (m) the funnel
+    axis; ``base_z`` (m) the base.  Keyword parameters are those of
+    :func:`split_heap`, :func:`slicing_angle` and :func:`cone_fit_angle`.
+    """
+    positions, radii = _check_particles(positions, radii)
+    center = (float(center[0]), float(center[1]))
+    base_z = float(base_z)
+    heap = split_heap(positions, radii, center, base_z, contact_gap)
+    p, r = positions[heap], radii[heap]
+    apex_z = apex_height(p, r, center, apex_radius, apex_rank)
+    slicing = slicing_angle(
+        p,
+        r,
+        center,
+        base_z,
+        apex_z=apex_z,
+        upper_fraction=upper_fraction,
+        lower_offset=lower_offset,
+        circle_step=circle_step,
+        circle_rule=circle_rule,
+        min_c2_fraction=min_c2_fraction,
+    )
+    cone_fit = cone_fit_angle(p, r, center, base_z, apex_z=apex_z, bin_width=bin_width, fit_range=fit_range)
+    threshold = float(disagreement_threshold_deg)
+    return ReposeResult(
+        angle_slicing_deg=slicing.angle_deg,
+        angle_conefit_deg=cone_fit.angle_deg,
+        apex_z=apex_z,
+        base_z=base_z,
+        center=center,
+        n_heap=int(np.count_nonzero(heap)),
+        n_scattered=int(len(heap) - np.count_nonzero(heap)),
+        methods_disagree=bool(abs(slicing.angle_deg - cone_fit.angle_deg) > threshold),
+        disagreement_threshold_deg=threshold,
+        slicing=slicing,
+        cone_fit=cone_fit,
+    )
+
+
+# --------------------------------------------------------------------------- plot
+
+
+def plot_slicing(result: ReposeResult, path) -> Path:
+    """Figure 7(c) analogue plus the heap's elevation profile, saved to ``path``.
+
+    Left: sphere-intersecting frequency C1/C2 against circle ID on both
+    planes (C2 dashed, right axis), chosen circles marked.  Right: the surface
+    profile (mm), the surface particles used by the cone fit, the fitted line,
+    the two planes and the slicing line.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s, c = result.slicing, result.cone_fit
+    mm = 1e3
+    ids = np.arange(1, len(s.circle_radii) + 1)
+    fig, (ax, ax_profile) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    ax_counts = ax.twinx()
+    planes = (
+        ("lower", s.frequency_lower, s.c2_lower, s.circle_id_lower, s.z_lower, "tab:blue"),
+        ("upper", s.frequency_upper, s.c2_upper, s.circle_id_upper, s.z_upper, "tab:red"),
+    )
+    for name, frequency, c2, chosen, z, colour in planes:
+        ax.plot(ids, frequency, color=colour, lw=1.4, label=f"{name} plane, z = {(z - result.base_z) * mm:.1f} mm")
+        ax_counts.plot(ids, c2, color=colour, lw=0.8, ls="--", alpha=0.6)
+        ax.axvline(chosen, color=colour, lw=0.8, ls=":")
+        ax.annotate(
+            f"circle {chosen}",
+            (chosen, frequency[chosen - 1]),
+            textcoords="offset points",
+            xytext=(4, 6),
+            color=colour,
+            fontsize=8,
+        )
+    finite = np.concatenate([f[np.isfinite(f)] for _, f, *_ in planes])
+    chosen_f = [s.frequency_lower[s.circle_id_lower - 1], s.frequency_upper[s.circle_id_upper - 1]]
+    # past the heap's edge C1/C2 shoots up as C2 -> 0; keep the informative part
+    top = max(chosen_f) * 2.0 if np.all(np.isfinite(chosen_f)) else (finite.max() if finite.size else 1.0)
+    ax.set_ylim(0, top)
+    ax.set_xlim(1, ids[-1])
+    ax.set_xlabel(f"circle ID (radius = ID x {s.circle_radii[0] * mm:.3g} mm)")
+    ax.set_ylabel("sphere-intersecting frequency C1/C2")
+    ax_counts.set_ylabel("C2 (dashed): particles cut by the circle")
+    ax.legend(loc="upper left", fontsize=8)
+    ax.set_title(f"circle slicing ({s.circle_rule}): {result.angle_slicing_deg:.2f} deg", fontsize=10)
+
+    z0 = result.base_z
+    ax_profile.plot(c.radii * mm, (c.heights - z0) * mm, ".", ms=2, color="0.6", label="surface particles (fit)")
+    ax_profile.plot(c.profile_radii * mm, (c.profile_heights - z0) * mm, "-", color="k", lw=1, label="surface profile")
+    d_line = np.array([0.0, (z0 - c.intercept) / c.slope]) if c.slope < 0 else np.array([0.0, c.radii.max()])
+    ax_profile.plot(
+        d_line * mm,
+        (c.intercept + c.slope * d_line - z0) * mm,
+        color="tab:green",
+        lw=1.2,
+        label=f"cone fit: {result.angle_conefit_deg:.2f} deg",
+    )
+    ax_profile.plot(
+        [s.r_upper * mm, s.r_lower * mm],
+        [(s.z_upper - z0) * mm, (s.z_lower - z0) * mm],
+        "o-",
+        color="tab:purple",
+        lw=1.2,
+        label=f"slicing: {result.angle_slicing_deg:.2f} deg",
+    )
+    for _, _, _, _, z, colour in planes:
+        ax_profile.axhline((z - z0) * mm, color=colour, lw=0.8, ls=":")
+    ax_profile.axhspan((c.z_min - z0) * mm, (c.z_max - z0) * mm, color="tab:green", alpha=0.06)
+    ax_profile.set_xlim(0, max(s.r_lower, c.profile_radii.max()) * mm * 1.05)
+    ax_profile.set_ylim(0, (result.apex_z - z0) * mm * 1.1)
+    ax_profile.set_xlabel("distance from the funnel axis (mm)")
+    ax_profile.set_ylabel("height above the base (mm)")
+    ax_profile.legend(loc="upper right", fontsize=8)
+    ax_profile.set_title(
+        f"heap: {result.n_heap} particles, {result.n_scattered} scattered", fontsize=10
+    )
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m post.repose",
+        description="Angle of repose of a settled heap in a LIGGGHTS dump, by circle slicing and by a cone fit.",
+    )
+    parser.add_argument("dump", help="particle dump: legacy .vtk (dump custom/vtk), .vtp or .vtu with a 'radius' point array")
+    parser.add_argument("--center", nargs=2, type=float, default=(0.0, 0.0), metavar=("X", "Y"), help="funnel axis (m), default 0 0")
+    parser.add_argument("--base-z", type=float, default=0.0, metavar="Z", help="height of the base (m), default 0")
+    parser.add_argument("--json", action="store_true", help="print a JSON object instead of text")
+    parser.add_argument("--plot", metavar="OUT.png", help="write the Figure 7(c) analogue here")
+    return parser
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        positions, radii, _ = read_dump(args.dump)
+        if len(positions) == 0:
+            raise DumpError(f"{args.dump}: no particles")
+        result = measure_repose(positions, radii, tuple(args.center), args.base_z)
+        if args.plot:
+            plot_slicing(result, args.plot)
+    except (OSError, ValueError) as error:
+        message = str(error)
+        if not message.startswith(str(args.dump)):
+            message = f"{args.dump}: {message}"
+        print(f"post.repose: error: {message}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(json.dumps(result.to_dict()))
+        return 0
+    s, c = result.slicing, result.cone_fit
+    mm = 1e3
+    print(f"{args.dump}: {result.n_heap} heap particles, {result.n_scattered} scattered")
+    print(
+        f"angle of repose, circle slicing: {result.angle_slicing_deg:.2f} deg  "
+        f"(lower plane z = {(s.z_lower - result.base_z) * mm:.2f} mm, R = {s.r_lower * mm:.2f} mm, circle {s.circle_id_lower}; "
+        f"upper plane z = {(s.z_upper - result.base_z) * mm:.2f} mm, R = {s.r_upper * mm:.2f} mm, circle {s.circle_id_upper})"
+    )
+    print(
+        f"angle of repose, cone fit:       {result.angle_conefit_deg:.2f} deg  "
+        f"({len(c.radii)} surface particles, rms residual {c.rms_residual * mm:.2f} mm)"
+    )
+    print(f"apex height {(result.apex_z - result.base_z) * mm:.2f} mm" + ("; METHODS DISAGREE" if result.methods_disagree else ""))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,13 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: decks/scales/<scale>.yaml
+type: object
+additionalProperties: false
+required: [scale, restitution]
+properties:
+  scale: {type: string, pattern: "^[a-z0-9_-]+$"}
+  restitution:
+    type: object
+    additionalProperties: false
+    required: [zeta_points]
+    properties:
+      zeta_points: {type: integer, minimum: 2}

@@ -1,0 +1,22 @@
+# Shared by every study: the scale, the validated tables, output locations.
+import sys
+
+from post.config import TableError, load_tables
+
+SCALE = config.get("scale", "default")
+try:
+    # Validated at parse time: a bad table stops even `snakemake -n`, before any job runs.
+    TABLES = load_tables(workflow.basedir, SCALE)
+except TableError as err:
+    sys.exit(f"Error in the case tables:\n{err}")
+
+OUT = "results" if SCALE == "default" else f"results/{SCALE}"
+PYTHON = sys.executable
+
+
+def study_params(*keys):
+    """The slice of the tables a job depends on: editing anything else does not rerun it."""
+    node = TABLES
+    for key in keys:
+        node = node[key]
+    return node

@@ -1,0 +1,97 @@
+# Restitution study: bead drop tests (decks/restitution.yaml, templates/drop.in.j2,
+# post/restitution.py, post/restitution_study.py).
+
+RESTITUTION = TABLES["restitution"]
+SWEEP_SERIES = [s["id"] for s in RESTITUTION["sweep"]["series"]]
+CALIBRATION_JOBS = [
+    (c["id"], m)
+    for c in RESTITUTION["calibration"]["cases"]
+    for m in RESTITUTION["calibration"]["mappings"]
+    if c.get("mapping", m) == m
+]
+
+
+def restitution_outputs():
+    return [
+        f"{OUT}/restitution/alpha_vs_zeta.csv",
+        f"{OUT}/restitution/calibration.csv",
+        f"{OUT}/restitution/alpha_vs_zeta.png",
+        f"{OUT}/restitution/rebound_heights.png",
+    ]
+
+
+rule restitution_sweep:
+    """Figure 5: simulated drops over the damping ratios of one contact model/material series."""
+    output:
+        f"{OUT}/restitution/sweep/{{series}}.csv",
+    input:
+        "templates/drop.in.j2",
+        "templates/_contact.j2",
+    params:
+        series=lambda w: next(s for s in RESTITUTION["sweep"]["series"] if s["id"] == w.series),
+        sweep={k: v for k, v in RESTITUTION["sweep"].items() if k != "series"},
+        drop=RESTITUTION["drop_test"],
+        points=TABLES["scale"]["restitution"],
+        workdir=lambda w: f"{OUT}/restitution/runs/sweep/{w.series}",
+    log:
+        f"{OUT}/logs/restitution/sweep/{{series}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/restitution/sweep/{{series}}.tsv"
+    shell:
+        "{PYTHON} -m post.restitution_study sweep --scale {SCALE} --series {wildcards.series}"
+        " --out {output} --workdir {params.workdir} > {log} 2>&1"
+
+
+rule restitution_calibrate:
+    """Input restitution of one material under one mapping (paper: e = alpha; calibrated: root-finding)."""
+    output:
+        row=f"{OUT}/restitution/calibration/{{case}}-{{mapping}}.csv",
+        history=f"{OUT}/restitution/calibration/{{case}}-{{mapping}}-evaluations.csv",
+    input:
+        "templates/drop.in.j2",
+        "templates/_contact.j2",
+    wildcard_constraints:
+        mapping="paper|calibrated",
+    params:
+        case=lambda w: next(c for c in RESTITUTION["calibration"]["cases"] if c["id"] == w.case),
+        materials=study_params("materials", "materials"),
+        measured=study_params("measured_restitution"),
+        drop=RESTITUTION["drop_test"],
+        xtol=RESTITUTION["calibration"]["xtol"],
+        workdir=lambda w: f"{OUT}/restitution/runs/calibration/{w.case}-{w.mapping}",
+    log:
+        f"{OUT}/logs/restitution/calibration/{{case}}-{{mapping}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/restitution/calibration/{{case}}-{{mapping}}.tsv"
+    shell:
+        "{PYTHON} -m post.restitution_study calibrate --scale {SCALE} --case {wildcards.case}"
+        " --mapping {wildcards.mapping} --out {output.row} --history {output.history}"
+        " --workdir {params.workdir} > {log} 2>&1"
+
+
+rule restitution_summary:
+    """Figures 4 and 5 analogues, the calibration table and the damping-ratio consistency check."""
+    output:
+        sweep=f"{OUT}/restitution/alpha_vs_zeta.csv",
+        calibration=f"{OUT}/restitution/calibration.csv",
+        consistency=f"{OUT}/restitution/damping_consistency.csv",
+        figure5=report(
+            f"{OUT}/restitution/alpha_vs_zeta.png",
+            caption="captions/alpha_vs_zeta.rst",
+            category="Restitution",
+        ),
+        figure4=report(
+            f"{OUT}/restitution/rebound_heights.png",
+            caption="captions/rebound_heights.rst",
+            category="Restitution",
+        ),
+    input:
+        sweep=expand(f"{OUT}/restitution/sweep/{{series}}.csv", series=SWEEP_SERIES),
+        calibration=[f"{OUT}/restitution/calibration/{c}-{m}.csv" for c, m in CALIBRATION_JOBS],
+    params:
+        outdir=f"{OUT}/restitution",
+    log:
+        f"{OUT}/logs/restitution/summary.log",
+    shell:
+        "{PYTHON} -m post.restitution_study summarize --scale {SCALE} --sweep {input.sweep}"
+        " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"
