@@ -7,7 +7,7 @@ drop_test:
   gravity: 9.81              # m/s2
   timestep:                  # the time step is derived from the materials, never set by hand:
     rayleigh_fraction: 0.1   #   at most this fraction of the bead's Rayleigh time
-    contact_fraction: 0.02   #   and of the Hertz impact duration (resolves the contact)
+    contact_fraction: 0.005  #   and of the Hertz impact duration (200 steps resolve an impact)
   rayleigh_limit: 0.2        # a run above this fraction of the Rayleigh time fails
   samples_per_contact: 20    # trajectory samples per impact duration
   chunk_time: 0.01           # s between checks for the apex

@@ -563,7 +563,13 @@ def analyse_image(
         r = dr if radius is None else float(radius)
     else:
         geometry, r = "given", float(radius)
-    cx, cy, r = _check_circle(a.shape, (cx, cy), r)
+    try:
+        cx, cy, r = _check_circle(a.shape, (cx, cy), r)
+    except DipError as exc:
+        if geometry != "given" and background == "blue":
+            raise DipError(f"{exc} (detected heap; if the background is unevenly lit, "
+                           f"try the 'hue' background rule)") from None
+        raise
 
     zone = region_map(a.shape, (cx, cy), r)
     grey = grey_level_ntsc(a)
@@ -627,7 +633,7 @@ def overlay(
     c = (int(round(result.center[0] * 16)), int(round(result.center[1] * 16)))
     for rad in (result.radius, 0.5 * result.radius):
         cv2.circle(out, c, int(round(rad * 16)), tuple(int(v) for v in circle_colour),
-                   th, cv2.LINE_AA, shift)
+                   th, cv2.LINE_8, shift)
     return out
 
 

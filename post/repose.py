@@ -115,7 +115,7 @@ __all__ = [
     "main",
 ]
 
-CIRCLE_RULES = ("frequency", "max_c2", "max_frequency")
+CIRCLE_RULES = ("edge", "half_max_c2", "max_c2", "max_frequency")
 
 
 class DumpError(ValueError):
@@ -279,25 +279,43 @@ def sphere_intersecting_frequency(c1, c2) -> np.ndarray:
         return np.where(c2 > 0, c1 / np.where(c2 > 0, c2, 1.0), np.nan)
 
 
-def pick_circle(c1, c2, circle_rule="frequency", min_c2_fraction=0.5) -> int:
+def pick_circle(c1, c2, circle_radii, circle_rule="edge", edge_fraction=0.5) -> int:
     """Index (0-based) of the circle marking the heap's edge on one plane.
 
-    ``circle_rule``: ``"frequency"`` (default) the largest C1/C2 among circles
-    with C2 >= ``min_c2_fraction`` * max(C2); ``"max_c2"`` the largest C2;
-    ``"max_frequency"`` the largest C1/C2 overall.  See the module docstring.
+    ``c1``, ``c2``: counts (K,) from :func:`slicing_counts` for circles of
+    radii ``circle_radii`` (K,) m.  ``circle_rule``:
+
+    * ``"edge"`` (default): the outermost circle whose periphery is still cut
+      by at least ``edge_fraction`` of the particles per unit length that cut
+      circles inside the heap; the inside value is the median of C2/rho over
+      the circles from half the radius of the C2 maximum out to it.
+      Equivalently, the circle where the frequency C1/C2 has climbed to about
+      ``1 / edge_fraction`` times its inside-the-heap trend, which grows like rho.
+    * ``"half_max_c2"``: the largest C1/C2 among circles with
+      C2 >= ``edge_fraction`` * max(C2).
+    * ``"max_c2"``: the largest C2 (the paper's words).
+    * ``"max_frequency"``: the largest C1/C2.
+
+    See the module docstring for how they compare.
     """
     c2 = np.asarray(c2)
+    rho = np.asarray(circle_radii, dtype=np.float64)
     if c2.size == 0 or c2.max() <= 0:
         raise ValueError("no circle cuts any particle")
+    busiest = int(np.argmax(c2))
     if circle_rule == "max_c2":
-        return int(np.argmax(c2))
+        return busiest
+    if circle_rule == "edge":
+        per_length = c2 / rho
+        inside = float(np.median(per_length[busiest // 2 : busiest + 1]))
+        return int(np.nonzero(per_length >= edge_fraction * inside)[0].max())
     frequency = sphere_intersecting_frequency(c1, c2)
     if circle_rule == "max_frequency":
         return int(np.nanargmax(frequency))
-    if circle_rule != "frequency":
-        raise ValueError(f"circle_rule: expected one of {CIRCLE_RULES}, got {circle_rule!r}")
-    eligible = c2 >= min_c2_fraction * c2.max()
-    return int(np.nanargmax(np.where(eligible, frequency, np.nan)))
+    if circle_rule == "half_max_c2":
+        eligible = c2 >= edge_fraction * c2.max()
+        return int(np.nanargmax(np.where(eligible, frequency, np.nan)))
+    raise ValueError(f"circle_rule: expected one of {CIRCLE_RULES}, got {circle_rule!r}")
 
 
 @dataclass(frozen=True)
@@ -344,8 +362,8 @@ def slicing_angle(
     upper_fraction=0.8,
     lower_offset=None,
     circle_step=None,
-    circle_rule="frequency",
-    min_c2_fraction=0.5,
+    circle_rule="edge",
+    edge_fraction=0.5,
 ) -> SlicingMeasurement:
     """Angle of repose by the paper's circle slicing (see the module docstring).
 
@@ -370,11 +388,11 @@ def slicing_angle(
     c1_lower, c2_lower = slicing_counts(positions, radii, z_lower, circle_radii, center)
     c1_upper, c2_upper = slicing_counts(positions, radii, z_upper, circle_radii, center)
     try:
-        i_lower = pick_circle(c1_lower, c2_lower, circle_rule, min_c2_fraction)
+        i_lower = pick_circle(c1_lower, c2_lower, circle_radii, circle_rule, edge_fraction)
     except ValueError:
         raise ValueError(f"the lower plane z = {z_lower:.4g} m cuts no particle") from None
     try:
-        i_upper = pick_circle(c1_upper, c2_upper, circle_rule, min_c2_fraction)
+        i_upper = pick_circle(c1_upper, c2_upper, circle_radii, circle_rule, edge_fraction)
     except ValueError:
         raise ValueError(f"the upper plane z = {z_upper:.4g} m cuts no particle") from None
     r_lower, r_upper = float(circle_radii[i_lower]), float(circle_radii[i_upper])
@@ -567,8 +585,8 @@ def measure_repose(
     upper_fraction=0.8,
     lower_offset=None,
     circle_step=None,
-    circle_rule="frequency",
-    min_c2_fraction=0.5,
+    circle_rule="edge",
+    edge_fraction=0.5,
     bin_width=None,
     fit_range=(0.2, 0.8),
     disagreement_threshold_deg=1.5,
@@ -595,7 +613,7 @@ def measure_repose(
         lower_offset=lower_offset,
         circle_step=circle_step,
         circle_rule=circle_rule,
-        min_c2_fraction=min_c2_fraction,
+        edge_fraction=edge_fraction,
     )
     cone_fit = cone_fit_angle(p, r, center, base_z, apex_z=apex_z, bin_width=bin_width, fit_range=fit_range)
     threshold = float(disagreement_threshold_deg)

@@ -131,20 +131,26 @@ def plot_alpha_vs_zeta(sweep: pd.DataFrame, path: Path) -> None:
 
     zeta = np.linspace(0.0, 0.95, 400)
     e = restitution.alpha_from_zeta(zeta)
-    fig, ax = plt.subplots(figsize=(7.0, 4.8), constrained_layout=True)
+    fig, (ax, ax_ratio) = plt.subplots(1, 2, figsize=(12.0, 4.8), constrained_layout=True,
+                                       gridspec_kw={"width_ratios": [1.4, 1.0]})
     ax.plot(zeta, e, "k-", lw=2, label="Eq. (1): paper reads e as the height ratio")
     ax.plot(zeta, e**2, "k--", lw=2, label=r"$e(\zeta)^2$: height ratio of LIGGGHTS's input $e$")
     markers = {"hertz": "o", "hooke": "s"}
     colours = plt.cm.viridis(np.linspace(0.0, 0.85, sweep["series"].nunique()))
     for colour, (series, frame) in zip(colours, sweep.groupby("series", sort=True)):
         model = frame["contact_model"].iloc[0]
-        ax.plot(frame["zeta"], frame["alpha_sim"], markers[model], ms=5, mfc="none", color=colour,
-                label=f"{model}, rho {frame['density'].iloc[0]:.0f}, E {frame['youngs_modulus'].iloc[0]:.2g} Pa")
+        label = f"{model}, rho {frame['density'].iloc[0]:.0f}, E {frame['youngs_modulus'].iloc[0]:.2g} Pa"
+        ax.plot(frame["zeta"], frame["alpha_sim"], markers[model], ms=5, mfc="none", color=colour, label=label)
+        ax_ratio.plot(frame["zeta"], frame["alpha_sim"] / frame["e_squared"], markers[model] + "-", ms=4,
+                      mfc="none", color=colour, lw=0.8)
     ax.axvline(0.69, color="0.6", lw=0.8, ls=":")
-    ax.text(0.70, 0.55, "e < 0.05:\nrejected by\nLIGGGHTS", fontsize=8, color="0.4")
-    ax.set(xlabel=r"damping ratio $\zeta$", ylabel=r"rebound ratio $\alpha = (h-r)/(H-r)$", xlim=(0, 0.95), ylim=(0, 1.02),
-           title="Bead drop: simulated rebound ratio against damping ratio (Figure 5 analogue)")
+    ax.text(0.70, 0.25, "e < 0.05:\nrejected by\nLIGGGHTS", fontsize=8, color="0.4")
+    ax.set(xlabel=r"damping ratio $\zeta$", ylabel=r"rebound ratio $\alpha = (h-r)/(H-r)$", xlim=(0, 0.95),
+           ylim=(0, 1.02), title="Simulated rebound ratio against damping ratio (Figure 5 analogue)")
     ax.legend(fontsize=7, loc="upper right")
+    ax_ratio.axhline(1.0, color="k", ls="--", lw=1)
+    ax_ratio.set(xlabel=r"damping ratio $\zeta$", ylabel=r"$\alpha_{sim} / e^2$",
+                 title="Residual against e^2 (gravity during contact)")
     fig.savefig(path, dpi=150)
     plt.close(fig)
 
@@ -171,7 +177,8 @@ def plot_rebounds(calibration: pd.DataFrame, path: Path) -> None:
             ax.annotate(f"e={e:.3f}\n{err:+.0%}", (bar.get_x() + bar.get_width() / 2, bar.get_height()),
                         ha="center", va="bottom", fontsize=7)
     ax.set_xticks(x + width * len(mappings) / 2, materials)
-    ax.set(ylabel="rebound height h of the bead centre (mm)", title="Bead drop from H = 340 mm (Figure 4 analogue)")
+    ax.set(ylabel="rebound height h of the bead centre (mm)", title="Bead drop rebound (Figure 4 analogue)",
+           ylim=(0, 1.3 * calibration[["measured_rebound_mm", "simulated_rebound_mm"]].to_numpy().max()))
     ax.legend(fontsize=8)
     fig.savefig(path, dpi=150)
     plt.close(fig)

@@ -92,7 +92,10 @@ def _case_of(instance: Any, path: list) -> tuple[str | None, str]:
     case, below, node = None, [], instance
     for step in path:
         below.append(step)
-        node = node[step]
+        try:
+            node = node[step]
+        except (KeyError, IndexError, TypeError):
+            break  # a missing or unknown field: it names the end of the path
         if isinstance(step, int) and isinstance(node, dict) and "id" in node:
             case, below = str(node["id"]), []
     return case, ".".join(str(p) for p in below)

@@ -1,0 +1,90 @@
+"""Bad case tables stop the workflow before any job runs, naming the file, the case and the field.
+
+Each case edits one table of a copy of the project and runs the real ``snakemake -n``.
+"""
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from post import config, tables
+
+pytestmark = pytest.mark.workflow
+
+PROJECT_PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
+
+# (table, text to replace, replacement, words the message must contain)
+BAD_TABLES = {
+    "unknown key": ("decks/restitution.yaml", "{id: sand, material: sand,", "{id: sand, materail: sand,",
+                    ["decks/restitution.yaml", "case 'sand'", "materail", "unknown field"]),
+    "quoted number": ("decks/restitution.yaml", "density: 1300, youngs_modulus: 1.0e7", 'density: 1300, youngs_modulus: "1e7"',
+                      ["decks/restitution.yaml", "case 'hooke-rho1300-E1e7'", "youngs_modulus", "string"]),
+    "negative height": ("decks/restitution.yaml", "drop_height: 0.340", "drop_height: -0.340",
+                        ["decks/restitution.yaml", "drop_test.drop_height", "-0.34"]),
+    "restitution out of range": ("decks/restitution.yaml", "density: 2600, youngs_modulus: 1.0e9, poisson_ratio: 0.3}",
+                                 "density: 2600, youngs_modulus: 1.0e9, poisson_ratio: 0.3, restitution: 1.5}",
+                                 ["decks/restitution.yaml", "case 'hooke-rho2600-E1e9'", "restitution", "1.5"]),
+    "unknown material": ("decks/restitution.yaml", "{id: rubber, material: rubber,", "{id: rubber, material: rubbr,",
+                         ["decks/restitution.yaml", "case 'rubber'", "material", "rubbr"]),
+    "missing field": ("decks/restitution.yaml", "contact_model: hertz, density: 1300, shear_modulus: 3.0e7,",
+                      "contact_model: hertz, shear_modulus: 3.0e7,",
+                      ["decks/restitution.yaml", "case 'hertz-rho1300-G3e7'", "density", "missing"]),
+    "unknown mapping": ("decks/restitution.yaml", "{id: sand, material: sand, measured: silica}",
+                        "{id: sand, material: sand, measured: silica, mapping: calibrate}",
+                        ["decks/restitution.yaml", "case 'sand'", "mapping", "calibrate"]),
+    "duplicated id": ("decks/restitution.yaml", "{id: rubber, material: rubber,", "{id: sand, material: rubber,",
+                      ["decks/restitution.yaml", "'sand'", "id", "duplicated"]),
+    "yaml syntax": ("decks/restitution.yaml", "{id: sand, material: sand, measured: silica}",
+                    "{id: sand, material: sand, measured: silica",
+                    ["decks/restitution.yaml", "YAML syntax error", "line"]),
+    "unknown material in a pair": ("decks/materials.yaml", "pairs: []", "pairs:\n  - {between: [sand, rubbr], sliding_friction: 0.4}",
+                                   ["decks/materials.yaml", "case 'sand-rubbr'", "between.1", "rubbr"]),
+}
+
+
+@pytest.fixture()
+def project_copy(tmp_path, root):
+    for part in PROJECT_PARTS:
+        source = root / part
+        (shutil.copytree if source.is_dir() else shutil.copy)(source, tmp_path / part)
+    return tmp_path
+
+
+def test_the_shipped_tables_are_valid(root):
+    for scale in ("smoke", "default", "paper"):
+        config.load_tables(root, scale)
+
+
+@pytest.mark.parametrize("name", sorted(BAD_TABLES))
+def test_bad_table_stops_a_dry_run(project_copy, name):
+    table, old, new, words = BAD_TABLES[name]
+    path = project_copy / table
+    text = path.read_text()
+    assert old in text, f"test setup: {old!r} not in {table}"
+    path.write_text(text.replace(old, new, 1))
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1"], cwd=project_copy,
+                          capture_output=True, text=True, timeout=120)
+    message = proc.stdout + proc.stderr
+    assert proc.returncode != 0, message
+    for word in words:
+        assert word in message, f"{word!r} missing from:\n{message}"
+    assert "Traceback" not in message
+    assert not (project_copy / "results").exists()
+
+
+def test_yaml_exponents_without_dot_are_numbers(tmp_path):
+    path = tmp_path / "t.yaml"
+    path.write_text("a: 1e7\nb: 5.0e6\nc: 1e-5\nd: '1e7'\ne: 12\n")
+    data = tables.load_yaml(path)
+    assert data == {"a": 1e7, "b": 5e6, "c": 1e-5, "d": "1e7", "e": 12}
+    assert isinstance(data["a"], float)
+
+
+def test_duplicated_yaml_key_is_an_error(tmp_path):
+    path = tmp_path / "t.yaml"
+    path.write_text("a: 1\na: 2\n")
+    with pytest.raises(tables.TableError, match="duplicated key 'a'"):
+        tables.load_yaml(path)
