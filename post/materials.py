@@ -104,7 +104,9 @@ def pair_matrix(
             if key in overrides:
                 out[i][j] = float(overrides[key])
             elif a == b:
-                out[i][j] = float(values[a]) if values.get(a) is not None else 0.0
+                # a wall-wall entry never acts; LIGGGHTS still wants a valid number
+                fallback = next(float(v) for v in values.values() if v is not None)
+                out[i][j] = float(values[a]) if values.get(a) is not None else fallback
             elif wall in (a, b):
                 other = b if a == wall else a
                 value = values.get(wall)

@@ -165,6 +165,8 @@ def read_dump(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not hasattr(mesh, "points") or mesh.points is None:
         raise DumpError(f"{path}: no particle positions")
     positions = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
+    if len(positions) == 0:
+        raise DumpError(f"{path}: no particles")
     if "radius" not in mesh.point_data:
         raise DumpError(f"{path}: no point array 'radius' (arrays: {list(mesh.point_data.keys())})")
     radii = np.asarray(mesh.point_data["radius"], dtype=np.float64).reshape(-1)
@@ -372,6 +374,8 @@ def slicing_angle(
     ``lower_offset`` (m, lower plane above ``base_z``) to the mean radius;
     ``circle_step`` (m) to a quarter of the mean radius.
     """
+    if circle_rule not in CIRCLE_RULES:
+        raise ValueError(f"circle_rule: expected one of {CIRCLE_RULES}, got {circle_rule!r}")
     positions, radii = _check_particles(positions, radii)
     mean_radius = float(np.mean(radii))
     if apex_z is None:
@@ -387,14 +391,11 @@ def slicing_angle(
     circle_radii = step * np.arange(1, int(math.ceil(reach / step)) + 2)
     c1_lower, c2_lower = slicing_counts(positions, radii, z_lower, circle_radii, center)
     c1_upper, c2_upper = slicing_counts(positions, radii, z_upper, circle_radii, center)
-    try:
-        i_lower = pick_circle(c1_lower, c2_lower, circle_radii, circle_rule, edge_fraction)
-    except ValueError:
-        raise ValueError(f"the lower plane z = {z_lower:.4g} m cuts no particle") from None
-    try:
-        i_upper = pick_circle(c1_upper, c2_upper, circle_radii, circle_rule, edge_fraction)
-    except ValueError:
-        raise ValueError(f"the upper plane z = {z_upper:.4g} m cuts no particle") from None
+    for name, z, c2 in (("lower", z_lower, c2_lower), ("upper", z_upper, c2_upper)):
+        if c2.max() == 0:
+            raise ValueError(f"the {name} plane z = {z:.4g} m cuts no particle of the heap")
+    i_lower = pick_circle(c1_lower, c2_lower, circle_radii, circle_rule, edge_fraction)
+    i_upper = pick_circle(c1_upper, c2_upper, circle_radii, circle_rule, edge_fraction)
     r_lower, r_upper = float(circle_radii[i_lower]), float(circle_radii[i_upper])
     angle = math.degrees(math.atan2(z_upper - z_lower, r_lower - r_upper))
     return SlicingMeasurement(
@@ -461,7 +462,7 @@ def cone_fit_angle(
     """Angle of repose from a straight line fitted to the heap's top surface.
 
     ``positions`` (N, 3) and ``radii`` (N,) in m, the heap only.  ``bin_width``
-    (m, default two mean diameters) sets the annuli and sectors;
+    (m, default one mean diameter) sets the annuli and sectors;
     ``fit_range`` the window of profile heights kept, as fractions of the apex
     height above ``base_z``.  See the module docstring.
     """
@@ -469,7 +470,7 @@ def cone_fit_angle(
     mean_radius = float(np.mean(radii))
     if apex_z is None:
         apex_z = apex_height(positions, radii, center, apex_radius, apex_rank)
-    width = 4.0 * mean_radius if bin_width is None else float(bin_width)
+    width = 2.0 * mean_radius if bin_width is None else float(bin_width)
     cx, cy = (float(c) for c in center)
     dx, dy = positions[:, 0] - cx, positions[:, 1] - cy
     d = np.hypot(dx, dy)
@@ -590,6 +591,7 @@ def measure_repose(
     bin_width=None,
     fit_range=(0.2, 0.8),
     disagreement_threshold_deg=1.5,
+    min_heap_particles=10,
 ) -> ReposeResult:
     """Split off scattered particles, then measure the angle by both methods.
 
@@ -601,6 +603,12 @@ def measure_repose(
     center = (float(center[0]), float(center[1]))
     base_z = float(base_z)
     heap = split_heap(positions, radii, center, base_z, contact_gap)
+    n_heap = int(np.count_nonzero(heap))
+    if n_heap < min_heap_particles:
+        raise ValueError(
+            f"no heap: only {n_heap} connected particle(s) at the funnel axis "
+            f"({len(heap) - n_heap} scattered), fewer than {min_heap_particles}"
+        )
     p, r = positions[heap], radii[heap]
     apex_z = apex_height(p, r, center, apex_radius, apex_rank)
     slicing = slicing_angle(
@@ -623,8 +631,8 @@ def measure_repose(
         apex_z=apex_z,
         base_z=base_z,
         center=center,
-        n_heap=int(np.count_nonzero(heap)),
-        n_scattered=int(len(heap) - np.count_nonzero(heap)),
+        n_heap=n_heap,
+        n_scattered=int(len(heap) - n_heap),
         methods_disagree=bool(abs(slicing.angle_deg - cone_fit.angle_deg) > threshold),
         disagreement_threshold_deg=threshold,
         slicing=slicing,
@@ -738,8 +746,6 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
         positions, radii, _ = read_dump(args.dump)
-        if len(positions) == 0:
-            raise DumpError(f"{args.dump}: no particles")
         result = measure_repose(positions, radii, tuple(args.center), args.base_z)
         if args.plot:
             plot_slicing(result, args.plot)

@@ -1,0 +1,35 @@
+# Repose study: funnel heaps and the angle of repose (paper section "Angle of Repose",
+# Figures 6-7, Tables 1-2). Materials come from decks/materials.yaml, restitution from the
+# restitution study's mapping; particle counts and seeds from the scale (decks/scales/).
+
+# Figure 6: two cones; the outlet (15 mm) 60 mm above the glass base as in the paper; the cone
+# sizes are not in the paper: chosen to hold 12,000 particles of 1.54-2 mm with room to spare.
+funnel:
+  outlet_diameter: 0.015     # m
+  outlet_height: 0.060       # m
+  cones:                     # bottom to top
+    - {top_diameter: 0.030, height: 0.020}
+    - {top_diameter: 0.070, height: 0.040}
+  bands_per_cone: 4
+  segments: 48
+
+heap:
+  particle_diameters: [1.54e-3, 1.655e-3, 1.77e-3, 1.885e-3, 2.0e-3]   # m, equal numbers per size
+  gravity: 9.81
+  contact: {model: hertz, rolling: epsd2}
+  restitution_mapping: calibrated     # paper | calibrated (results/restitution/calibration.csv)
+  timestep:
+    rayleigh_fraction: 0.15           # of the smallest particle's Rayleigh time
+    rayleigh_limit: 0.2
+  insertion_clearance: 1.0e-3         # m, insertion region inside the funnel walls
+  min_insert_fraction: 0.97           # fewer inserted particles than this fraction fails the run
+  domain_half_width: 0.12             # m; particles bouncing beyond it are lost (the run fails)
+  chunk_time: 0.01                    # s between settling checks
+  snapshot_interval: 0.05             # s between VTK snapshots
+  fill: {rest_speed: 0.01, max_time: 1.5}                  # m/s, s
+  discharge: {rest_speed: 0.003, min_time: 0.2, max_time: 8.0}
+
+cases:
+  - {id: sand, composition: {sand: 1.0}, measured: sand}
+  - {id: rubber, composition: {rubber: 1.0}, measured: rubber}
+  - {id: mixture, composition: {sand: 0.5, rubber: 0.5}, measured: mixture}

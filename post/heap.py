@@ -1,0 +1,152 @@
+"""Funnel heaps: deck context from the tables, one LIGGGHTS run, and the checks of its outcome.
+
+A heap run fails (`LiggghtsError`) when the funnel never settles, the heap never comes to rest
+within its time limit, particles are left in the funnel, fewer particles than required were
+inserted, particles are lost, or the time step exceeds the Rayleigh limit. A finished run
+leaves ``final.vtk`` (particles), ``funnel.stl`` and ``snapshots/`` (for ParaView animations)
+and ``heap.json`` (written last: its presence means the run is complete).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from post import funnel, liggghts, materials
+
+__all__ = ["primes_above", "case_seeds", "size_templates", "heap_context", "run_heap"]
+
+
+def primes_above(start: int, count: int) -> list[int]:
+    """The first ``count`` primes greater than ``start`` (LIGGGHTS seeds must be primes > 10000)."""
+    found, n = [], max(start + 1, 2)
+    while len(found) < count:
+        if n > 1 and all(n % p for p in range(2, int(math.isqrt(n)) + 1)):
+            found.append(n)
+        n += 1
+    return found
+
+
+def case_seeds(seed: int) -> dict[str, int]:
+    """Distinct prime seeds for insertion, distribution and templates of replicate ``seed`` (0, 1, ...)."""
+    primes = primes_above(10000 + 1000 * seed, 3)
+    return {"insertion": primes[0], "distribution": primes[1], "templates": primes[2]}
+
+
+def size_templates(composition: Mapping[str, float], diameters: Sequence[float],
+                   mats: Mapping[str, Mapping], types: Sequence[str]) -> list[dict]:
+    """Particle templates with NUMBER weights for given VOLUME fractions.
+
+    Every material uses the same discrete size set, equal numbers per size; so a material's
+    number fraction is its volume fraction divided by its mean particle volume (equal volume
+    with equal sizes means equal number). Returns dicts type, radius (m), density, weight.
+    """
+    mean_volume = sum(d**3 for d in diameters) / len(diameters)
+    raw = {m: f / mean_volume for m, f in composition.items() if f > 0}
+    total = sum(raw.values())
+    out = []
+    for m, w in raw.items():
+        for d in diameters:
+            out.append({"material": m, "type": types.index(m) + 1, "radius": d / 2.0,
+                        "density": mats[m]["density"], "weight": w / total / len(diameters)})
+    return out
+
+
+def heap_context(
+    case: Mapping, heap: Mapping, geometry: Mapping, mats_table: Mapping, restitution: Mapping[str, float],
+    n_particles: int, seed: int, ranks: int = 1, funnel_stl: str = "funnel.stl",
+) -> dict:
+    """Template context of ``templates/heap.in.j2``.
+
+    ``case``: a case of ``decks/repose.yaml`` (composition by volume, optional per-material
+    ``rolling_friction``/``sliding_friction``/``density``/``youngs_modulus`` overrides);
+    ``heap``: its ``heap`` block; ``geometry``: its ``funnel`` block; ``mats_table``:
+    ``decks/materials.yaml``; ``restitution``: material -> input restitution (the mapping).
+    """
+    composition = case["composition"]
+    particle_types = [m for m in composition if composition[m] > 0]
+    types = particle_types + ["wall"]
+    mats = {m: dict(mats_table["materials"][m]) for m in types}
+    for m, values in case.get("overrides", {}).items():
+        mats[m].update(values)
+    props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
+                                         restitution={m: restitution[m] for m in particle_types})
+    diameters = heap["particle_diameters"]
+    templates = size_templates(composition, diameters, mats, types)
+    seeds = case_seeds(seed)
+    for i, t in enumerate(templates):
+        t["seed"] = primes_above(seeds["templates"] + 97 * i, 1)[0]
+    r_min = min(diameters) / 2.0
+    t_rayleigh = min(materials.rayleigh_time(r_min, mats[m]["density"], mats[m]["youngs_modulus"], mats[m]["poisson_ratio"])
+                     for m in particle_types)
+    dt = heap["timestep"]["rayleigh_fraction"] * t_rayleigh
+    mean_mass = sum(t["weight"] * t["density"] * 4.0 / 3.0 * math.pi * t["radius"] ** 3 for t in templates)
+    chunk = max(1, int(round(heap["chunk_time"] / dt)))
+
+    def stage(block: Mapping) -> dict:
+        # energy threshold: a mean particle moving at the rest speed, times the particle count
+        return {"energy_threshold": 0.5 * mean_mass * block["rest_speed"] ** 2 * n_particles,
+                "chunk_steps": chunk, "max_chunks": int(math.ceil(block["max_time"] / (chunk * dt))),
+                "min_steps": int(round(block.get("min_time", 0.0) / dt))}
+
+    funnel_top = funnel.funnel_top_height(geometry)
+    return {
+        "types": types, "wall_type": len(types), "props": props,
+        "contact": {"cohesion": None, "limit_force": False, **heap["contact"]},
+        "ranks": ranks, "timestep": dt, "rayleigh_limit": heap["timestep"]["rayleigh_limit"],
+        "gravity": heap["gravity"], "skin": 0.5 * min(diameters),
+        "box_half": heap["domain_half_width"], "box_top": funnel_top + 0.01,
+        "funnel_stl": funnel_stl, "outlet_height": geometry["outlet_height"],
+        "funnel_top_radius": funnel.funnel_radius_at(geometry, funnel_top) + 0.005,
+        "insertion_cones": funnel.insertion_cones(geometry, heap["insertion_clearance"]),
+        "templates": templates, "distribution_seed": seeds["distribution"], "insertion_seed": seeds["insertion"],
+        "n_particles": n_particles, "thermo_every": chunk,
+        "snapshot_every": max(1, int(round(heap["snapshot_interval"] / dt))),
+        "fill": stage(heap["fill"]), "discharge": stage(heap["discharge"]),
+    }
+
+
+def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_fraction: float) -> dict:
+    """Render and run one heap in ``workdir``; check it; write and return ``heap.json``."""
+    workdir = Path(workdir)
+    (workdir / "snapshots").mkdir(parents=True, exist_ok=True)
+    for stale in ("heap.json", "final.vtk"):
+        (workdir / stale).unlink(missing_ok=True)
+    funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
+    deck = liggghts.render_deck("heap.in.j2", context, workdir / "heap.in")
+    run = liggghts.run_liggghts(deck, ranks=context["ranks"], rayleigh_limit=context["rayleigh_limit"],
+                                label=workdir.name)
+    screen = run.screen.read_text(errors="replace")
+
+    def fail(why: str) -> None:
+        raise liggghts.LiggghtsError(f"heap {workdir}: {why}")
+
+    inserted = int(re.search(r"HEAP_INSERTED (\d+)", screen).group(1))
+    if "HEAP_FILL_TIME_LIMIT" in screen:
+        fail("the particles never settled in the funnel within fill.max_time")
+    if "HEAP_TIME_LIMIT" in screen:
+        fail(f"the heap never settled within discharge.max_time (energy still above "
+             f"{context['discharge']['energy_threshold']:.3g} J)")
+    settled = re.search(r"HEAP_SETTLED t=(\S+) t_open=(\S+) in_funnel=(\d+)", screen)
+    if settled is None:
+        fail("no settling report in the screen output")
+    t_settled, t_open, left = float(settled.group(1)), float(settled.group(2)), int(settled.group(3))
+    if left:
+        fail(f"{left} particles left in the funnel")
+    if inserted < min_insert_fraction * context["n_particles"]:
+        fail(f"only {inserted} of {context['n_particles']} particles fit into the funnel "
+             f"(enlarge the funnel or lower the particle count)")
+    summary = {
+        "n_requested": context["n_particles"], "n_inserted": inserted,
+        "t_plate_removed_s": t_open, "t_settled_s": t_settled, "timestep_s": context["timestep"],
+        "steps": int(run.last("Step")), "wall_time_s": run.wall_time_s, "ranks": context["ranks"],
+        "particle_steps_per_s": inserted * int(run.last("Step")) / max(run.wall_time_s, 1e-9),
+    }
+    tmp = workdir / ".heap.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2))
+    os.replace(tmp, workdir / "heap.json")
+    return summary

@@ -1,0 +1,65 @@
+"""A real smoke-scale funnel heap (LIGGGHTS, 2 MPI ranks, about 15 s): the run mechanics.
+
+Checks what a heap run guarantees: it stops because the heap settled (not at the time limit),
+the funnel is empty, inserted = heap + scattered, and the dumps ParaView opens exist.
+"""
+
+import json
+
+import pytest
+
+from post import heap, liggghts, repose, tables
+
+pytestmark = pytest.mark.liggghts
+
+RESTITUTION = {"sand": 0.70, "rubber": 0.29}
+
+
+@pytest.fixture(scope="module")
+def tables_(root):
+    return tables.load_yaml(root / "decks" / "repose.yaml"), tables.load_yaml(root / "decks" / "materials.yaml")
+
+
+@pytest.fixture(scope="module")
+def sand_heap(tmp_path_factory, tables_):
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "sand")
+    context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 1000, seed=0, ranks=2)
+    workdir = tmp_path_factory.mktemp("heap")
+    summary = heap.run_heap(workdir, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
+    return workdir, context, summary
+
+
+def test_heap_stops_by_settling(sand_heap):
+    workdir, context, summary = sand_heap
+    max_time = summary["t_plate_removed_s"] + context["discharge"]["max_chunks"] * context["discharge"]["chunk_steps"] * context["timestep"]
+    assert summary["t_settled_s"] < 0.5 * max_time
+    assert json.loads((workdir / "heap.json").read_text()) == summary
+
+
+def test_particles_are_conserved_and_funnel_empty(sand_heap):
+    workdir, context, summary = sand_heap
+    positions, radii, types = repose.read_dump(workdir / "final.vtk")
+    assert summary["n_inserted"] == len(radii) >= 0.97 * context["n_particles"]
+    assert (positions[:, 2] < context["outlet_height"]).all()  # nothing left in the funnel
+    in_heap = repose.split_heap(positions, radii)
+    assert in_heap.sum() + (~in_heap).sum() == summary["n_inserted"]
+    assert in_heap.sum() > 0.8 * summary["n_inserted"]
+
+
+def test_paraview_files(sand_heap):
+    workdir, _, _ = sand_heap
+    snapshots = [p for p in (workdir / "snapshots").glob("heap_*.vtk") if "boundingBox" not in p.name]
+    assert len(snapshots) >= 5
+    assert list((workdir / "snapshots").glob("funnel_*.stl"))
+    assert (workdir / "funnel.stl").stat().st_size > 1000
+
+
+def test_heap_that_never_settles_fails_loudly(tmp_path, tables_):
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "sand")
+    short = dict(rep["heap"], discharge=dict(rep["heap"]["discharge"], max_time=0.1))
+    context = heap.heap_context(case, short, rep["funnel"], mats, RESTITUTION, 300, seed=1)
+    with pytest.raises(liggghts.LiggghtsError, match="never settled"):
+        heap.run_heap(tmp_path, context, rep["funnel"], 0.97)
+    assert not (tmp_path / "heap.json").exists()
