@@ -9,9 +9,11 @@
 
 include: "rules/common.smk"
 include: "rules/restitution.smk"
+include: "rules/repose.smk"
 
 
 rule all:
     input:
         restitution_outputs(),
+        repose_outputs(),
     default_target: True

@@ -20,6 +20,8 @@ TABLES = {
     "materials": ("decks/materials.yaml", "materials"),
     "restitution": ("decks/restitution.yaml", "restitution"),
     "measured_restitution": ("decks/measured/restitution.yaml", "measured_restitution"),
+    "repose": ("decks/repose.yaml", "repose"),
+    "measured_repose": ("decks/measured/repose.yaml", "measured_repose"),
 }
 
 
@@ -63,7 +65,30 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     _check_materials(root / TABLES["materials"][0], tables["materials"])
     _check_restitution(root / TABLES["restitution"][0], tables["restitution"], tables["materials"],
                        tables["measured_restitution"])
+    _check_repose(root / TABLES["repose"][0], tables["repose"], tables["materials"], tables["measured_repose"])
     return tables
+
+
+def _check_repose(path: Path, table: dict, materials: dict, measured: dict) -> None:
+    from post.funnel import validate_funnel
+
+    try:
+        validate_funnel(table["funnel"])
+    except ValueError as err:
+        raise TableError(f"{path}: field 'funnel': {err}") from None
+    case_ids(path, table["cases"])
+    known = materials["materials"]
+    for case in table["cases"]:
+        for name in case["composition"]:
+            require_known(path, case["id"], f"composition.{name}", name, known)
+            if "density" not in known[name]:
+                raise TableError(f"{path}: case {case['id']!r}: field 'composition.{name}': "
+                                 f"material {name!r} has no density in decks/materials.yaml")
+        for name in case.get("overrides", {}):
+            require_known(path, case["id"], f"overrides.{name}", name, known)
+        total = sum(case["composition"].values())
+        if abs(total - 1.0) > 1e-6:
+            raise TableError(f"{path}: case {case['id']!r}: field 'composition': volume fractions sum to {total}, not 1")
 
 
 def measured_rebound(measured: dict, bead: str) -> dict:

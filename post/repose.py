@@ -3,13 +3,14 @@
 Input everywhere: particle centres ``positions`` (N, 3) and ``radii`` (N,) in
 metres of a heap resting on a horizontal base at ``z = base_z``, poured from a
 funnel whose axis is the vertical line through ``center = (cx, cy)``.  Angles
-are in degrees.
+are in degrees.  :func:`measure_repose` does everything; the functions it calls
+are public so that each step can be checked or reused.
 
 Circle slicing (the paper's method, Wang, Deng & Taheri, Figure 7)
 -------------------------------------------------------------------
-Two horizontal planes cut the heap, one near its bottom and one at 80 % of its
+Two horizontal planes cut the heap, one at its bottom and one at 80 % of its
 apex height.  On each plane, circles centred on the funnel axis with equally
-increasing radius (IDs 1, 2, ..., as in the paper) count
+increasing radius (circle IDs 1, 2, ..., as in the paper) count
 
 * C1, the particles "sitting on the circular plane": cut by the plane
   (``|z - z_plane| < r``) with their centre inside the circle (distance from
@@ -19,71 +20,112 @@ increasing radius (IDs 1, 2, ..., as in the paper) count
   (``|d - rho| < s``).
 
 The sphere-intersecting frequency is C1/C2 (NaN where C2 = 0).  The circle
-picked on each plane gives the heap radius there, and
+picked on each plane gives the heap's radius there, and
 ``tan(angle) = (z_upper - z_lower) / (R_lower - R_upper)``.
 
-The paper leaves room for interpretation; the choices made here, all keyword
-parameters of :func:`slicing_angle` / :func:`measure_repose`, are:
+The paper leaves room for interpretation.  The choices made here are keyword
+parameters of :func:`slicing_angle` and :func:`measure_repose`:
 
-* **Apex height** (``apex_radius``, ``apex_rank``): the ``apex_rank``-th
-  highest particle top (z + r) among particles whose centre is within
-  ``apex_radius`` of the axis (default: 3rd highest within 4 mean radii).  A
-  single particle perched on the tip does not move it, and particles off the
-  axis do not count.  The upper plane is at ``base_z + 0.8 * (apex - base_z)``
-  (``upper_fraction``).  The slicing angle depends on the apex only through
-  the height of the upper plane, so an apex estimate one particle too low
-  costs nothing.
-* **Lower plane** "at the pile's bottom" (``lower_offset``): one mean particle
-  radius above the base, where it cuts every particle resting on the base (a
-  plane at the base itself cuts no sphere).
-* **Picking the circle** (``circle_rule``, ``min_c2_fraction``).  On a plane
-  cutting a disc of radius R_p through the packing, C1 grows like rho**2 up to
-  the edge and then saturates, while C2 grows like rho (a ring of sections of
-  width ~2s) and falls to zero over the last section widths past the edge.  So
-  C1/C2 rises steadily with rho and shoots up outside the heap where C2 -> 0.
-  The default rule ``"frequency"`` takes the circle with the largest C1/C2
-  among those whose C2 is at least ``min_c2_fraction`` (0.5) of the plane's
-  maximum C2: the outermost circle that still cuts at least half as many
-  particles as the busiest one, i.e. the half-height of C2's falling edge,
-  which is where the centres stop, R_p.  Alternatives kept for comparison:
-  ``"max_c2"`` (the paper's words, "intersects the maximum number of
-  particles": the top of C2's plateau, which sits about one section width
-  inside the edge and wanders along the plateau with counting noise), and
-  ``"max_frequency"`` (a pure argmax of C1/C2: a circle beyond the heap that
-  cuts one or two stray sections, useless).  On the synthetic cones of
-  ``tests/test_repose_geometry.py`` (25, 30, 35 degrees, rough surface) the
-  default measures the angle within about 0.5 degree; ``"max_c2"`` is
-  biased and noisier, ``"max_frequency"`` is off by many degrees (see the
-  test report).
-* **Circle spacing** (``circle_step``): a quarter of the mean particle radius,
-  fine enough that the discretisation of R_lower and R_upper costs < 0.2
-  degree.
+* Apex height (``apex_radius``, ``apex_rank``): the ``apex_rank``-th (3rd)
+  highest particle top (z + r) among the particles whose centre lies within
+  ``apex_radius`` (four mean radii) of the axis.  A single particle perched on
+  the tip, or a high particle off the axis, does not move it.  The upper plane
+  is at ``base_z + upper_fraction * (apex - base_z)`` with
+  ``upper_fraction = 0.8``.  The slicing angle depends on the apex only through
+  the height of the upper plane, so an apex that is a particle too low costs
+  nothing.
+* Lower plane "at the pile's bottom" (``lower_offset``): one mean particle
+  radius above the base.  There it cuts every particle resting on the base (a
+  plane at the base itself cuts no sphere) and hardly any of the layer above.
+* Circle spacing (``circle_step``): a quarter of the mean particle radius.
+  Rounding R_lower and R_upper to circles then costs < 0.2 degree.
+* Picking the circle (``circle_rule``, ``edge_fraction``).  On a plane that
+  cuts the heap in a disc of radius R_p, C1 grows like rho**2 up to the edge
+  and then levels off.  C2 grows like rho (a ring of sections of width ~2s)
+  and falls to zero over the last few section widths.  So C1/C2 rises
+  steadily with rho and shoots up at the edge, where C2 -> 0, and C2 peaks
+  about a section width inside the edge.  The default ``"edge"`` rule works
+  with C2 per unit length of periphery, C2/rho, which is flat inside the heap.
+  It takes the outermost circle where C2/rho is still at least
+  ``edge_fraction = 0.5`` of its inside value (the median of C2/rho from half
+  the radius of the C2 peak out to the peak).  That is the half-height of
+  C2/rho's drop, which is where the surface of particle centres crosses the
+  plane.  Put in the paper's terms: the circle where the frequency C1/C2 has
+  climbed to twice its inside-the-heap trend (which grows like rho).
+  Alternatives kept for comparison:
+
+  - ``"max_c2"``: the paper's words, "intersects the maximum number of
+    particles".  The C2 peak sits inside the edge, and because the top of the
+    C2 curve is broad, counting noise moves the peak around it.
+  - ``"half_max_c2"``: the largest C1/C2 among circles with
+    C2 >= ``edge_fraction`` * max(C2).  This is the half-height of C2's drop.
+    Because of the rho factor that point lies outside the edge, and more so
+    on the small upper disc, so the angle comes out too steep.
+  - ``"max_frequency"``: a pure argmax of C1/C2.  It picks the last circle
+    that still cuts one or two sections, so it follows the outermost stray
+    particle.
+
+  Evidence: on 20 synthetic heaps per angle (``tests/test_repose_geometry.py``:
+  a base layer plus a jittered random-orientation FCC bulk, volume fraction
+  ~0.54, radii 0.77-1.0 mm, surface rough by +-1 radius, 40 mm base radius,
+  5.6k-8.7k spheres), the error (mean, sd, worst) is:
+
+  ===============  ======================  ======================  ======================
+  rule             25 deg                  30 deg                  35 deg
+  ===============  ======================  ======================  ======================
+  edge             +0.40, 0.38, +1.07      +0.32, 0.27, +0.80      +0.21, 0.33, +1.01
+  half_max_c2      +0.81, 0.40, +1.62      +0.62, 0.37, +1.26      +0.43, 0.44, +1.31
+  max_c2           +0.85, 0.82, +2.56      +0.75, 0.64, +1.88      +1.43, 0.82, +3.74
+  max_frequency    +0.70, 0.36, +1.61      +0.41, 0.41, +1.14      +0.37, 0.35, +0.92
+  (cone fit)       +0.20, 0.23, +0.55      -0.02, 0.13, -0.25      -0.04, 0.16, -0.31
+  ===============  ======================  ======================  ======================
+
+  The slicing method is steeper than the truth by about 0.3 degree on these
+  heaps.  Part of that comes from the synthetic foot (particles left touching
+  nothing are removed there) and part from the small upper disc, where the
+  outermost crossing is picked from few counts.  Other ways of locating the
+  half-height crossing (first crossing, smoothed C2/rho, fractions 0.4 or 0.6)
+  gave the same to within 0.1 degree.  On a packing without a base layer
+  (spheres cut out of a lattice by the base plane) the lower plane's band of
+  cut particles is truncated by the base, and every rule reads about
+  +0.6 degree steep.
 
 Cone fit (an independent check)
 -------------------------------
-The heap's top surface is sampled by the highest particle top in bins of
-``bin_width`` (default two mean diameters) in distance from the axis and of
-about the same arc length around it (so every bin covers about the same area
-and the highest particle is drawn from a similar number of surface particles
-at every radius; with whole annuli the outer ones would sample more particles
-and their maximum would sit higher).  Per annulus the median of these surface
-heights is the profile.  Annuli whose profile height lies between 20 % and 80 %
-of the apex height above the base (``fit_range``) are kept (no tip, no toe),
-and a straight line ``z_top = intercept + slope * d`` is fitted by least
-squares to their surface particles; ``angle = atan(-slope)``.  Residuals are
-returned.
+The top surface of the heap is sampled by the highest particle top (z + r) in
+bins of ``bin_width`` (one mean diameter) along the distance from the axis and
+of about the same arc length around it.  Every bin then covers about the same
+area and draws its highest particle from about as many surface particles at
+every radius.  With whole annuli, the outer annuli would sample more
+particles and their maximum would sit higher, which flattens the fit.  The
+median of these surface heights in each annulus is the profile.  Annuli whose
+profile height lies between 20 % and 80 % of the apex height above the base
+(``fit_range``) are kept, which drops the tip and the toe.  A straight line
+``z_top = intercept + slope * d`` is fitted by least squares to their surface
+particles, and ``angle = atan(-slope)``.  The residuals are returned; their
+rms is about one radius on a heap that is rough by +-1 radius.
+
+The two methods disagree when the flank is not straight.  A gentle toe, for
+example, pushes the foot out and flattens the slicing angle but not the cone
+fit.  ``methods_disagree`` is set beyond ``disagreement_threshold_deg``
+(1.5 degrees).
 
 Scattered particles
 -------------------
-:func:`split_heap` keeps the connected body of the heap: particles in contact
-(surface gap below ``contact_gap``, default half the mean radius) form a
-graph, and the heap is the component holding the particle nearest to the
-point (cx, cy, base_z).  Both methods use only these particles.  Particles that
-bounced away, or that are still in the air, are "scattered".
+:func:`split_heap` keeps the connected body of the heap.  Particles in contact
+(a surface gap of at most ``contact_gap``, half the mean radius) form a graph,
+and the heap is the component holding the particle nearest to the point
+(cx, cy, base_z).  Both methods use only these particles.  Particles that
+bounced away, or that are still in flight or in the funnel, are scattered;
+the workflow reports inserted = heap + scattered.
 
 Command line::
 
     python -m post.repose DUMP [--center X Y] [--base-z Z] [--json] [--plot OUT.png]
+
+It prints both angles, or with ``--json`` the scalars of
+:meth:`ReposeResult.to_dict`.  Bad input gives a one-line message on stderr
+and exit status 1.
 """
 
 from __future__ import annotations
@@ -211,7 +253,8 @@ def split_heap(positions, radii, center=(0.0, 0.0), base_z=0.0, contact_gap=None
     settled DEM packing where contacts overlap).  The heap is the connected
     component of this contact graph that holds the particle nearest to the
     point (cx, cy, base_z), the bottom of the funnel axis.  Everything else
-    (particles that bounced off the heap, particles in flight) is scattered.
+    (particles that bounced off the heap, particles in flight or still in
+    the funnel) is scattered.
     """
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
@@ -253,7 +296,9 @@ def apex_height(positions, radii, center=(0.0, 0.0), apex_radius=None, apex_rank
 # --------------------------------------------------------------------------- slicing
 
 
-def slicing_counts(positions, radii, z_plane, circle_radii, center=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+def slicing_counts(
+    positions, radii, z_plane, circle_radii, center=(0.0, 0.0)
+) -> tuple[np.ndarray, np.ndarray]:
     """Counts C1 and C2 (each (K,) int) for circles of radii ``circle_radii`` (K,) m.
 
     On the horizontal plane ``z = z_plane`` (m), C1[k] counts the particles cut
@@ -310,6 +355,8 @@ def pick_circle(c1, c2, circle_radii, circle_rule="edge", edge_fraction=0.5) -> 
     if circle_rule == "edge":
         per_length = c2 / rho
         inside = float(np.median(per_length[busiest // 2 : busiest + 1]))
+        if inside <= 0:  # a plane that barely cuts the heap
+            inside = float(per_length[busiest])
         return int(np.nonzero(per_length >= edge_fraction * inside)[0].max())
     frequency = sphere_intersecting_frequency(c1, c2)
     if circle_rule == "max_frequency":
@@ -666,7 +713,8 @@ def plot_slicing(result: ReposeResult, path) -> Path:
         ("upper", s.frequency_upper, s.c2_upper, s.circle_id_upper, s.z_upper, "tab:red"),
     )
     for name, frequency, c2, chosen, z, colour in planes:
-        ax.plot(ids, frequency, color=colour, lw=1.4, label=f"{name} plane, z = {(z - result.base_z) * mm:.1f} mm")
+        label = f"{name} plane, z = {(z - result.base_z) * mm:.1f} mm"
+        ax.plot(ids, frequency, color=colour, lw=1.4, label=label)
         ax_counts.plot(ids, c2, color=colour, lw=0.8, ls="--", alpha=0.6)
         ax.axvline(chosen, color=colour, lw=0.8, ls=":")
         ax.annotate(
@@ -691,7 +739,7 @@ def plot_slicing(result: ReposeResult, path) -> Path:
 
     z0 = result.base_z
     ax_profile.plot(c.radii * mm, (c.heights - z0) * mm, ".", ms=2, color="0.6", label="surface particles (fit)")
-    ax_profile.plot(c.profile_radii * mm, (c.profile_heights - z0) * mm, "-", color="k", lw=1, label="surface profile")
+    ax_profile.plot(c.profile_radii * mm, (c.profile_heights - z0) * mm, color="k", lw=1, label="surface profile")
     d_line = np.array([0.0, (z0 - c.intercept) / c.slope]) if c.slope < 0 else np.array([0.0, c.radii.max()])
     ax_profile.plot(
         d_line * mm,
@@ -732,17 +780,43 @@ def plot_slicing(result: ReposeResult, path) -> Path:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m post.repose",
-        description="Angle of repose of a settled heap in a LIGGGHTS dump, by circle slicing and by a cone fit.",
+        description="Angle of repose of a settled heap in a LIGGGHTS dump, "
+        "by circle slicing (the paper's method) and by a cone fit.",
     )
-    parser.add_argument("dump", help="particle dump: legacy .vtk (dump custom/vtk), .vtp or .vtu with a 'radius' point array")
-    parser.add_argument("--center", nargs=2, type=float, default=(0.0, 0.0), metavar=("X", "Y"), help="funnel axis (m), default 0 0")
+    parser.add_argument(
+        "dump", help="particle dump: legacy .vtk (dump custom/vtk), .vtp or .vtu with a 'radius' point array"
+    )
+    parser.add_argument(
+        "--center", nargs=2, type=float, default=(0.0, 0.0), metavar=("X", "Y"), help="funnel axis (m), default 0 0"
+    )
     parser.add_argument("--base-z", type=float, default=0.0, metavar="Z", help="height of the base (m), default 0")
     parser.add_argument("--json", action="store_true", help="print a JSON object instead of text")
     parser.add_argument("--plot", metavar="OUT.png", help="write the Figure 7(c) analogue here")
     return parser
 
 
+def _report(dump, result: ReposeResult) -> str:
+    s, c = result.slicing, result.cone_fit
+    mm = 1e3
+
+    def plane(name, z, radius, circle):
+        return f"{name} plane z = {(z - result.base_z) * mm:.2f} mm, R = {radius * mm:.2f} mm, circle {circle}"
+
+    lines = [
+        f"{dump}: {result.n_heap} heap particles, {result.n_scattered} scattered",
+        f"angle of repose, circle slicing: {result.angle_slicing_deg:.2f} deg  "
+        f"({plane('lower', s.z_lower, s.r_lower, s.circle_id_lower)}; "
+        f"{plane('upper', s.z_upper, s.r_upper, s.circle_id_upper)})",
+        f"angle of repose, cone fit:       {result.angle_conefit_deg:.2f} deg  "
+        f"({len(c.radii)} surface particles, rms residual {c.rms_residual * mm:.2f} mm)",
+        f"apex height {(result.apex_z - result.base_z) * mm:.2f} mm"
+        + ("; METHODS DISAGREE" if result.methods_disagree else ""),
+    ]
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
+    """Command-line entry point; returns the exit status (1 on bad input)."""
     args = _parser().parse_args(argv)
     try:
         positions, radii, _ = read_dump(args.dump)
@@ -755,22 +829,7 @@ def main(argv=None) -> int:
             message = f"{args.dump}: {message}"
         print(f"post.repose: error: {message}", file=sys.stderr)
         return 1
-    if args.json:
-        print(json.dumps(result.to_dict()))
-        return 0
-    s, c = result.slicing, result.cone_fit
-    mm = 1e3
-    print(f"{args.dump}: {result.n_heap} heap particles, {result.n_scattered} scattered")
-    print(
-        f"angle of repose, circle slicing: {result.angle_slicing_deg:.2f} deg  "
-        f"(lower plane z = {(s.z_lower - result.base_z) * mm:.2f} mm, R = {s.r_lower * mm:.2f} mm, circle {s.circle_id_lower}; "
-        f"upper plane z = {(s.z_upper - result.base_z) * mm:.2f} mm, R = {s.r_upper * mm:.2f} mm, circle {s.circle_id_upper})"
-    )
-    print(
-        f"angle of repose, cone fit:       {result.angle_conefit_deg:.2f} deg  "
-        f"({len(c.radii)} surface particles, rms residual {c.rms_residual * mm:.2f} mm)"
-    )
-    print(f"apex height {(result.apex_z - result.base_z) * mm:.2f} mm" + ("; METHODS DISAGREE" if result.methods_disagree else ""))
+    print(json.dumps(result.to_dict()) if args.json else _report(args.dump, result))
     return 0
 
 

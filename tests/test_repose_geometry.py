@@ -5,18 +5,17 @@ The heaps are built here, independently of ``post.repose``:
 * a base layer of particles resting on the base (a jittered hexagonal layer,
   centres at z = r), as a poured DEM heap has;
 * above it a randomly rotated, jittered face-centred cubic lattice whose
-  spacing gives a nominal volume fraction of 0.6 (about 0.55 once cut to the
+  spacing gives a nominal volume fraction of 0.6 (0.53-0.55 once cut to the
   cone), radii drawn from the DEM's discrete sizes {0.77, ..., 1.0} mm;
 * a particle is kept if its centre lies below the cone surface
   z = (R - d) tan(angle) plus a uniform offset of +-1 radius per particle:
   a rough surface, with particles sticking out or missing by about a radius;
-* loners (touching nothing after the cut) are moved onto their nearest
-  neighbour, since a settled particle rests on something;
-* ~20 scattered particles on the base 15-40 mm beyond the foot.
+* a few sweeps push overlapping pairs apart (overlaps < 0.1 radius for 99 %
+  of the contacts), and the few particles left touching nothing of the body
+  (by a flood fill from the centre) are removed, since a settled heap has none;
+* 20 scattered particles on the base 15-40 mm beyond the foot.
 
-Overlaps stay small (lattice neighbours are 1.91 mm apart for diameters of
-1.54-2.0 mm).  A heap of 40 mm base radius holds 5.7k-8.8k spheres and takes
-~0.1 s to build.
+A heap of 40 mm base radius holds 5.6k-8.7k spheres and takes ~0.4 s to build.
 """
 
 import json
@@ -205,7 +204,8 @@ def test_both_methods_measure_the_known_angle(heap):
     assert result.slicing.z_upper == pytest.approx(0.8 * result.apex_z)
     assert result.apex_z == pytest.approx(0.040 * math.tan(math.radians(angle)), abs=2.5 * SIZES.max())
     assert result.slicing.circle_id_lower > result.slicing.circle_id_upper
-    assert result.slicing.r_lower == pytest.approx(result.slicing.circle_radii[result.slicing.circle_id_lower - 1])
+    s = result.slicing
+    assert s.r_lower == pytest.approx(s.circle_radii[s.circle_id_lower - 1])
     # the foot of the heap's centres is about one radius / tan(angle) inside the cone's
     assert 0.040 - 4e-3 < result.slicing.r_lower < 0.040
 
@@ -284,7 +284,10 @@ def test_a_gentle_toe_makes_the_methods_disagree():
 def test_circle_rules_on_a_known_heap():
     # Evidence for the default rule; see the module docstring for the statistics.
     positions, radii, _ = synthetic_heap(30.0, seed=11)
-    measured = {rule: measure_repose(positions, radii, circle_rule=rule).angle_slicing_deg for rule in CIRCLE_RULES}
+    measured = {
+        rule: measure_repose(positions, radii, circle_rule=rule).angle_slicing_deg for rule in CIRCLE_RULES
+    }
+    assert all(abs(angle - 30.0) < 5.0 for angle in measured.values()), measured
     assert measured["edge"] == pytest.approx(30.0, abs=1.0)
     with pytest.raises(ValueError, match="circle_rule"):
         measure_repose(positions, radii, circle_rule="nearest")
@@ -302,8 +305,8 @@ def test_frequencies_exposed_for_the_figure(tmp_path, heap):
     assert np.all(np.isnan(s.frequency_upper[~inside]))
 
 
-def test_plot(tmp_path):
-    positions, radii, _ = synthetic_heap(30.0, seed=2)
+def test_plot(tmp_path, dump):
+    _, positions, radii, *_ = dump
     path = plot_slicing(measure_repose(positions, radii), tmp_path / "fig7c.png")
     assert path.stat().st_size > 10_000
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -338,7 +341,7 @@ def _cli(*args):
 
 @pytest.fixture(scope="module")
 def dump(tmp_path_factory):
-    positions, radii, scattered = synthetic_heap(30.0, seed=4)
+    positions, radii, scattered = synthetic_heap(30.0, seed=2)
     types = np.where(np.random.default_rng(0).random(len(radii)) < 0.5, 1, 2).astype(np.int32)
     path = _write_dump(tmp_path_factory.mktemp("dump") / "heap.vtk", positions, radii, types)
     return path, positions, radii, types, scattered
@@ -349,6 +352,23 @@ def test_read_dump(dump):
     assert path.read_text().startswith("# vtk DataFile")
     p, r, t = read_dump(path)
     assert p.dtype == np.float64 and r.dtype == np.float64
+    np.testing.assert_allclose(p, positions, atol=1e-7)
+    np.testing.assert_allclose(r, radii, rtol=1e-6)
+    np.testing.assert_array_equal(t, types)
+
+
+def test_read_dump_liggghts_legacy_ascii(tmp_path, dump):
+    # the layout of LIGGGHTS' `dump custom/vtk`: version 2.0, vertices, scalars
+    _, positions, radii, types, _ = dump
+    n = len(radii)
+    lines = ["# vtk DataFile Version 2.0", "LIGGGHTS dump", "ASCII", "DATASET POLYDATA", f"POINTS {n} float"]
+    lines += [f"{x:.7g} {y:.7g} {z:.7g}" for x, y, z in positions]
+    lines += [f"VERTICES {n} {2 * n}"] + [f"1 {i}" for i in range(n)]
+    lines += [f"POINT_DATA {n}", "SCALARS type int 1", "LOOKUP_TABLE default"] + [str(t) for t in types]
+    lines += ["SCALARS radius float 1", "LOOKUP_TABLE default"] + [f"{r:.7g}" for r in radii]
+    path = tmp_path / "dump_1000.vtk"
+    path.write_text("\n".join(lines) + "\n")
+    p, r, t = read_dump(path)
     np.testing.assert_allclose(p, positions, atol=1e-7)
     np.testing.assert_allclose(r, radii, rtol=1e-6)
     np.testing.assert_array_equal(t, types)

@@ -2,3 +2,7 @@
 scale: smoke
 restitution:
   zeta_points: 4
+repose:
+  particles: 1500       # per heap
+  seeds: 3            # replicate heaps per case: every angle is a mean over them
+  ranks: 2            # MPI ranks per heap (threads of the job)

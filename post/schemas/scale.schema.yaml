@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/scales/<scale>.yaml
 type: object
 additionalProperties: false
-required: [scale, restitution]
+required: [scale, restitution, repose]
 properties:
   scale: {type: string, pattern: "^[a-z0-9_-]+$"}
   restitution:
@@ -11,3 +11,11 @@ properties:
     required: [zeta_points]
     properties:
       zeta_points: {type: integer, minimum: 2}
+  repose:
+    type: object
+    additionalProperties: false
+    required: [particles, seeds, ranks]
+    properties:
+      particles: {type: integer, minimum: 10}
+      seeds: {type: integer, minimum: 1}
+      ranks: {type: integer, minimum: 1, maximum: 2}

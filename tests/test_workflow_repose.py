@@ -1,0 +1,52 @@
+"""The repose study end to end at the smoke scale: real Snakemake, real LIGGGHTS heaps on 2 ranks.
+
+Smoke heaps (1500 particles) are too small for a meaningful angle; this checks the plumbing:
+every case over every seed, both methods, intervals, and the outputs a user opens.
+"""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
+
+PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
+
+
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory, root):
+    work = tmp_path_factory.mktemp("repose")
+    for part in PARTS:
+        source = root / part
+        (shutil.copytree if source.is_dir() else shutil.copy)(source, work / part)
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/repose/summary.csv", "--config", "scale=smoke"],
+        cwd=work, capture_output=True, text=True, timeout=1500,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return work / "results" / "smoke" / "repose"
+
+
+def test_summary_columns_and_seeds(smoke_run):
+    summary = pd.read_csv(smoke_run / "summary.csv")
+    for column in ("material", "rolling_friction", "angle_slicing_deg", "angle_slicing_ci95",
+                   "angle_conefit_deg", "measured_deg", "n_seeds"):
+        assert column in summary
+    assert list(summary["case"]) == ["sand", "rubber", "mixture"]
+    assert (summary["n_seeds"] >= 3).all()
+    assert np.isfinite(summary["angle_slicing_deg"]).all() and (summary["angle_slicing_ci95"] > 0).all()
+    assert summary.set_index("case").loc["sand", "measured_deg"] == 31.1
+
+
+def test_every_heap_settled_with_particles_accounted_for(smoke_run):
+    for path in (smoke_run / "heaps").rglob("seed*.json"):
+        run = json.loads(path.read_text())
+        assert run["n_inserted"] == run["n_heap"] + run["n_scattered"]
+        assert run["t_settled_s"] > run["t_plate_removed_s"]
+    assert (smoke_run / "angles.png").stat().st_size > 10_000
+    assert list((smoke_run / "runs").rglob("slicing.png"))
