@@ -23,11 +23,21 @@ heap:
     rayleigh_limit: 0.2
   insertion_clearance: 1.0e-3         # m, insertion region inside the funnel walls
   min_insert_fraction: 0.97           # fewer inserted particles than this fraction fails the run
-  domain_half_width: 0.12             # m; particles bouncing beyond it are lost (the run fails)
+  base_radius: 0.15                   # m, the glass base disc; particles rolling off it are removed and counted
   chunk_time: 0.01                    # s between settling checks
   snapshot_interval: 0.05             # s between VTK snapshots
   fill: {rest_speed: 0.01, max_time: 1.5}                  # m/s, s
   discharge: {rest_speed: 0.003, min_time: 0.2, max_time: 8.0}
+
+# Rolling friction calibrated by root-finding over heaps (mean over the scale's seeds) so that the
+# circle-slicing angle matches the measured angle. Only cases with a measured angle can be
+# calibrated: the paper's Table 2 (rubber, mixture) is missing, so rubber keeps Table 1's value and
+# the mixture's angle is reported as a prediction.
+calibration:
+  cases: [sand]
+  rolling_friction_range: [0.1, 1.5]
+  angle_tolerance_deg: 0.5
+  max_evaluations: 6
 
 cases:
   - {id: sand, composition: {sand: 1.0}, measured: sand}

@@ -76,7 +76,12 @@ def _check_repose(path: Path, table: dict, materials: dict, measured: dict) -> N
         validate_funnel(table["funnel"])
     except ValueError as err:
         raise TableError(f"{path}: field 'funnel': {err}") from None
-    case_ids(path, table["cases"])
+    ids = case_ids(path, table["cases"])
+    for i, name in enumerate(table["calibration"]["cases"]):
+        require_known(path, name, f"calibration.cases.{i}", name, ids)
+    lo, hi = table["calibration"]["rolling_friction_range"]
+    if not lo < hi:
+        raise TableError(f"{path}: field 'calibration.rolling_friction_range': {lo} is not below {hi}")
     known = materials["materials"]
     for case in table["cases"]:
         for name in case["composition"]:
@@ -87,6 +92,12 @@ def _check_repose(path: Path, table: dict, materials: dict, measured: dict) -> N
         for name in case.get("overrides", {}):
             require_known(path, case["id"], f"overrides.{name}", name, known)
         total = sum(case["composition"].values())
+        if case["id"] in table["calibration"]["cases"]:
+            if len(case["composition"]) != 1:
+                raise TableError(f"{path}: case {case['id']!r}: field 'composition': only one-material cases can be calibrated")
+            if case.get("measured") not in measured["angles_deg"]:
+                raise TableError(f"{path}: case {case['id']!r}: field 'measured': no measured angle "
+                                 f"{case.get('measured')!r} in decks/measured/repose.yaml to calibrate against")
         if abs(total - 1.0) > 1e-6:
             raise TableError(f"{path}: case {case['id']!r}: field 'composition': volume fractions sum to {total}, not 1")
 

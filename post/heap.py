@@ -9,6 +9,7 @@ and ``heap.json`` (written last: its presence means the run is complete).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -99,7 +100,7 @@ def heap_context(
         "contact": {"cohesion": None, "limit_force": False, **heap["contact"]},
         "ranks": ranks, "timestep": dt, "rayleigh_limit": heap["timestep"]["rayleigh_limit"],
         "gravity": heap["gravity"], "skin": 0.5 * min(diameters),
-        "box_half": heap["domain_half_width"], "box_top": funnel_top + 0.01,
+        "box_half": heap["base_radius"] + 0.05, "base_radius": heap["base_radius"], "box_top": funnel_top + 0.01,
         "funnel_stl": funnel_stl, "outlet_height": geometry["outlet_height"],
         "funnel_top_radius": funnel.funnel_radius_at(geometry, funnel_top) + 0.005,
         "insertion_cones": funnel.insertion_cones(geometry, heap["insertion_clearance"]),
@@ -111,13 +112,25 @@ def heap_context(
 
 
 def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_fraction: float) -> dict:
-    """Render and run one heap in ``workdir``; check it; write and return ``heap.json``."""
+    """Render and run one heap in ``workdir``; check it; write and return ``heap.json``.
+
+    A heap that already ran to completion in ``workdir`` from the identical deck and funnel is
+    not run again: its ``heap.json`` is returned (calibration and study share heaps this way).
+    """
     workdir = Path(workdir)
     (workdir / "snapshots").mkdir(parents=True, exist_ok=True)
+    deck = liggghts.render_deck("heap.in.j2", context, workdir / "heap.in")
+    deck_hash = hashlib.sha256(deck.read_bytes() + json.dumps(dict(geometry), sort_keys=True).encode()).hexdigest()
+    done = workdir / "heap.json"
+    if done.exists() and (workdir / "final.vtk").exists():
+        previous = json.loads(done.read_text())
+        if previous.get("deck_sha256") == deck_hash:
+            return previous  # the same deck already ran to completion here
     for stale in ("heap.json", "final.vtk"):
         (workdir / stale).unlink(missing_ok=True)
+    for old in (workdir / "snapshots").glob("*"):
+        old.unlink()
     funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
-    deck = liggghts.render_deck("heap.in.j2", context, workdir / "heap.in")
     run = liggghts.run_liggghts(deck, ranks=context["ranks"], rayleigh_limit=context["rayleigh_limit"],
                                 label=workdir.name)
     screen = run.screen.read_text(errors="replace")
@@ -131,17 +144,20 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
     if "HEAP_TIME_LIMIT" in screen:
         fail(f"the heap never settled within discharge.max_time (energy still above "
              f"{context['discharge']['energy_threshold']:.3g} J)")
-    settled = re.search(r"HEAP_SETTLED t=(\S+) t_open=(\S+) in_funnel=(\d+)", screen)
+    settled = re.search(r"HEAP_SETTLED t=(\S+) t_open=(\S+) in_funnel=(\d+) atoms=(\d+)", screen)
     if settled is None:
         fail("no settling report in the screen output")
     t_settled, t_open, left = float(settled.group(1)), float(settled.group(2)), int(settled.group(3))
+    on_base = int(settled.group(4))
     if left:
         fail(f"{left} particles left in the funnel")
     if inserted < min_insert_fraction * context["n_particles"]:
         fail(f"only {inserted} of {context['n_particles']} particles fit into the funnel "
              f"(enlarge the funnel or lower the particle count)")
     summary = {
-        "n_requested": context["n_particles"], "n_inserted": inserted,
+        "deck_sha256": deck_hash,
+        "n_requested": context["n_particles"], "n_inserted": inserted, "n_on_base": on_base,
+        "n_rolled_off": inserted - on_base,
         "t_plate_removed_s": t_open, "t_settled_s": t_settled, "timestep_s": context["timestep"],
         "steps": int(run.last("Step")), "wall_time_s": run.wall_time_s, "ranks": context["ranks"],
         "particle_steps_per_s": inserted * int(run.last("Step")) / max(run.wall_time_s, 1e-9),

@@ -34,17 +34,105 @@ def restitution_of(calibration_csv: str | Path, mapping: str) -> dict[str, float
     return dict(zip(rows["material"], rows["e_input"]))
 
 
-def run_case(tables: dict, case_id: str, seed: int, restitution: dict, workdir: Path) -> dict:
-    """Run one heap and measure its angle of repose by both methods."""
+def rolling_frictions(tables: dict, case: dict, calibrated: dict[str, float]) -> dict[str, float]:
+    """Rolling friction of each material of ``case``: calibrated value, case override, or table value."""
+    mats = tables["materials"]["materials"]
+    out = {}
+    for m in case["composition"]:
+        out[m] = calibrated.get(m, case.get("overrides", {}).get(m, {}).get("rolling_friction", mats[m]["rolling_friction"]))
+    return out
+
+
+def run_dir(runs_root: Path, case_id: str, rolling: dict[str, float], particles: int, seed: int) -> Path:
+    """Run directory of one heap: named by what varies, so calibration and study share heaps."""
+    tag = "-".join(f"{m}{v:.4f}" for m, v in sorted(rolling.items()))
+    return runs_root / case_id / f"n{particles}" / f"rf-{tag}" / f"seed{seed}"
+
+
+def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root: Path,
+             rolling: dict[str, float] | None = None, particles: int | None = None) -> dict:
+    """Run (or reuse) one heap and measure its angle of repose by both methods."""
     rep, scale = tables["repose"], tables["scale"]["repose"]
     case = next(c for c in rep["cases"] if c["id"] == case_id)
+    rolling = rolling or rolling_frictions(tables, case, {})
+    particles = particles or scale["particles"]
+    case = dict(case, overrides={m: dict(case.get("overrides", {}).get(m, {}), rolling_friction=v) for m, v in rolling.items()})
     context = heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], restitution,
-                                scale["particles"], seed, ranks=scale["ranks"])
+                                particles, seed, ranks=scale["ranks"])
+    workdir = run_dir(runs_root, case_id, rolling, particles, seed)
     summary = heap.run_heap(workdir, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
     positions, radii, _ = repose.read_dump(workdir / "final.vtk")
-    result = repose.measure_repose(positions, radii)
-    repose.plot_slicing(result, workdir / "slicing.png")
-    return {"case": case_id, "seed": seed, **summary, **result.to_dict()}
+    about = {"case": case_id, "seed": seed, "workdir": str(workdir),
+             "rolling_friction": ";".join(f"{m}={v:.4g}" for m, v in rolling.items())}
+    try:
+        result = repose.measure_repose(positions, radii)
+    except ValueError as err:
+        # The particles spread into a layer with no connected body at the axis: a heap with no
+        # slope. Its angle is recorded as 0 (what a protractor would read), flagged as no_heap.
+        in_heap = int(repose.split_heap(positions, radii).sum())
+        return {**about, **summary, "no_heap": True, "no_heap_reason": str(err), "angle_slicing_deg": 0.0,
+                "angle_conefit_deg": 0.0, "methods_disagree": False, "apex_height": 0.0,
+                "n_heap": in_heap, "n_scattered": len(radii) - in_heap}
+    if not (workdir / "slicing.png").exists():
+        repose.plot_slicing(result, workdir / "slicing.png")
+    return {**about, **summary, "no_heap": False, **result.to_dict()}
+
+
+def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path) -> dict:
+    """Rolling friction of a one-material case whose mean slicing angle matches the measured angle.
+
+    Each evaluation is the mean over the scale's seeds. Regula falsi (Illinois) on the bracket
+    ``rolling_friction_range``; it stops when the mean angle is within ``angle_tolerance_deg``
+    of the target or after ``max_evaluations``. When the angles at the bracket's ends do not
+    enclose the target, the result says so (status ``unreachable``, with the reachable range)
+    and reports no calibrated value.
+    """
+    rep, cal = tables["repose"], tables["repose"]["calibration"]
+    case = next(c for c in rep["cases"] if c["id"] == case_id)
+    (material,) = case["composition"]
+    target = tables["measured_repose"]["angles_deg"][case["measured"]]["value"]
+    seeds = range(tables["scale"]["repose"]["seeds"])
+    evaluations = []
+
+    def angle(rf: float) -> float:
+        runs = [run_case(tables, case_id, k, restitution, runs_root, {material: rf}) for k in seeds]
+        mean, ci = mean_ci95([r["angle_slicing_deg"] for r in runs])
+        evaluations.append({"rolling_friction": rf, "angle_slicing_deg": mean, "angle_slicing_ci95": ci,
+                            "angle_conefit_deg": float(np.mean([r["angle_conefit_deg"] for r in runs]))})
+        print(f"[calibrate {case_id}] rolling friction {rf:.4f}: slicing angle {mean:.2f} +- {ci:.2f} deg "
+              f"(target {target})", file=sys.stderr)
+        return mean - target
+
+    lo, hi = cal["rolling_friction_range"]
+    f_lo, f_hi = angle(lo), angle(hi)
+    result = {"case": case_id, "material": material, "measured_deg": target, "range": [lo, hi]}
+    if f_lo * f_hi > 0:
+        reach = sorted([f_lo + target, f_hi + target])
+        result.update(status="unreachable", rolling_friction=None,
+                      message=f"no rolling friction in [{lo}, {hi}] reaches {target} deg: the slicing angle "
+                              f"spans {reach[0]:.1f}-{reach[1]:.1f} deg at this scale")
+    else:
+        side = 0
+        best = min(((lo, f_lo), (hi, f_hi)), key=lambda p: abs(p[1]))
+        while abs(best[1]) > cal["angle_tolerance_deg"] and len(evaluations) < cal["max_evaluations"]:
+            x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            f_x = angle(x)
+            if abs(f_x) < abs(best[1]):
+                best = (x, f_x)
+            if f_x * f_hi < 0:
+                lo, f_lo = hi, f_hi
+                side = 0
+            else:
+                f_lo = f_lo / 2 if side == -1 else f_lo  # Illinois: halve the retained end
+                side = -1
+            hi, f_hi = x, f_x
+        converged = abs(best[1]) <= cal["angle_tolerance_deg"]
+        result.update(status="calibrated" if converged else "not_converged", rolling_friction=best[0],
+                      angle_slicing_deg=best[1] + target,
+                      message=f"rolling friction {best[0]:.4f} gives {best[1] + target:.2f} deg (target {target})")
+    result["evaluations"] = evaluations
+    print(f"[calibrate {case_id}] {result['message']}", file=sys.stderr)
+    return result
 
 
 def mean_ci95(values) -> tuple[float, float]:
@@ -56,10 +144,10 @@ def mean_ci95(values) -> tuple[float, float]:
     return float(values.mean()), float(stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / math.sqrt(n))
 
 
-def summarize(tables: dict, heap_jsons: list[str]) -> pd.DataFrame:
-    """Per case: materials' rolling friction, both angles (mean, 95 % interval), seeds, flags."""
+def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] = ()) -> pd.DataFrame:
+    """Per case: rolling friction used, both angles (mean, 95 % interval), seeds, flags, calibration."""
     runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
-    mats = tables["materials"]["materials"]
+    calibrations = {c["case"]: c for c in (json.loads(Path(p).read_text()) for p in calibration_jsons)}
     rows = []
     for case in tables["repose"]["cases"]:
         sub = runs[runs["case"] == case["id"]]
@@ -67,17 +155,18 @@ def summarize(tables: dict, heap_jsons: list[str]) -> pd.DataFrame:
             continue
         slicing, slicing_ci = mean_ci95(sub["angle_slicing_deg"])
         conefit, conefit_ci = mean_ci95(sub["angle_conefit_deg"])
-        rolling = ";".join(f"{m}={case.get('overrides', {}).get(m, {}).get('rolling_friction', mats[m]['rolling_friction'])}"
-                           for m in case["composition"])
+        rolling = sub["rolling_friction"].iloc[0]
         rows.append({
             "case": case["id"], "material": "+".join(case["composition"]), "rolling_friction": rolling,
             "angle_slicing_deg": slicing, "angle_slicing_ci95": slicing_ci,
             "angle_conefit_deg": conefit, "angle_conefit_ci95": conefit_ci,
             "methods_disagree": bool(abs(slicing - conefit) > 1.5),
             "measured_deg": tables["measured_repose"]["angles_deg"].get(case.get("measured") or "", {}).get("value", math.nan),
-            "n_seeds": len(sub), "n_inserted_mean": sub["n_inserted"].mean(),
-            "n_scattered_mean": sub["n_scattered"].mean(), "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(),
+            "n_seeds": len(sub), "n_no_heap": int(sub["no_heap"].sum()), "n_inserted_mean": sub["n_inserted"].mean(),
+            "n_scattered_mean": sub["n_scattered"].mean(), "n_rolled_off_mean": sub["n_rolled_off"].mean(), "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(),
             "wall_time_s_mean": sub["wall_time_s"].mean(),
+            "calibration": calibrations.get(case["id"], {}).get("status", "table value"),
+            "calibration_message": calibrations.get(case["id"], {}).get("message", ""),
         })
     return pd.DataFrame(rows)
 
@@ -103,34 +192,56 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+def _write_json(data: dict, path: str | Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def _calibrated(paths: list[str]) -> dict[str, float]:
+    out = {}
+    for p in paths or []:
+        cal = json.loads(Path(p).read_text())
+        if cal["status"] == "calibrated":
+            out[cal["material"]] = cal["rolling_friction"]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.repose_study")
     sub = parser.add_subparsers(dest="step", required=True)
-    for name in ("heap", "summarize"):
+    for name in ("heap", "calibrate", "summarize"):
         p = sub.add_parser(name)
         p.add_argument("--scale", default="default")
         p.add_argument("--root", default=".")
         p.add_argument("--out", required=True)
+    for name in ("heap", "calibrate"):
+        p = sub.choices[name]
+        p.add_argument("--case", required=True)
+        p.add_argument("--restitution", required=True, help="results/restitution/calibration.csv")
+        p.add_argument("--runs", required=True, help="root directory of the heap runs")
     h = sub.choices["heap"]
-    h.add_argument("--case", required=True)
     h.add_argument("--seed", type=int, required=True)
-    h.add_argument("--restitution", required=True, help="results/restitution/calibration.csv")
-    h.add_argument("--workdir", required=True)
+    h.add_argument("--calibration", nargs="*", default=[], help="calibrated rolling frictions (JSON)")
     s = sub.choices["summarize"]
     s.add_argument("--heaps", nargs="+", required=True)
     s.add_argument("--figure", required=True)
+    s.add_argument("--calibration", nargs="*", default=[])
     args = parser.parse_args(argv)
     try:
         tables = config.load_tables(args.root, args.scale)
+        if args.step in ("heap", "calibrate"):
+            restitution = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
         if args.step == "heap":
-            mapping = tables["repose"]["heap"]["restitution_mapping"]
-            result = run_case(tables, args.case, args.seed, restitution_of(args.restitution, mapping), Path(args.workdir))
-            out = Path(args.out)
-            tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
-            tmp.write_text(json.dumps(result, indent=2))
-            os.replace(tmp, out)
+            case = next(c for c in tables["repose"]["cases"] if c["id"] == args.case)
+            rolling = rolling_frictions(tables, case, _calibrated(args.calibration))
+            _write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
+        elif args.step == "calibrate":
+            _write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs)), args.out)
         else:
-            summary = summarize(tables, args.heaps)
+            summary = summarize(tables, args.heaps, args.calibration)
             plot_summary(summary, Path(args.figure))
             write_csv(summary, args.out)
     except (config.TableError, LiggghtsError, ValueError) as err:

@@ -40,11 +40,12 @@ def test_heap_stops_by_settling(sand_heap):
 def test_particles_are_conserved_and_funnel_empty(sand_heap):
     workdir, context, summary = sand_heap
     positions, radii, types = repose.read_dump(workdir / "final.vtk")
-    assert summary["n_inserted"] == len(radii) >= 0.97 * context["n_particles"]
+    assert summary["n_inserted"] >= 0.97 * context["n_particles"]
+    assert summary["n_on_base"] == len(radii) == summary["n_inserted"] - summary["n_rolled_off"]
     assert (positions[:, 2] < context["outlet_height"]).all()  # nothing left in the funnel
     in_heap = repose.split_heap(positions, radii)
-    assert in_heap.sum() + (~in_heap).sum() == summary["n_inserted"]
     assert in_heap.sum() > 0.8 * summary["n_inserted"]
+    assert summary["n_rolled_off"] < 0.05 * summary["n_inserted"]
 
 
 def test_paraview_files(sand_heap):

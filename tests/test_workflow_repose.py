@@ -46,7 +46,7 @@ def test_summary_columns_and_seeds(smoke_run):
 def test_every_heap_settled_with_particles_accounted_for(smoke_run):
     for path in (smoke_run / "heaps").rglob("seed*.json"):
         run = json.loads(path.read_text())
-        assert run["n_inserted"] == run["n_heap"] + run["n_scattered"]
+        assert run["n_inserted"] == run["n_heap"] + run["n_scattered"] + run["n_rolled_off"]
         assert run["t_settled_s"] > run["t_plate_removed_s"]
     assert (smoke_run / "angles.png").stat().st_size > 10_000
     assert list((smoke_run / "runs").rglob("slicing.png"))

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/repose.yaml
 type: object
 additionalProperties: false
-required: [funnel, heap, cases]
+required: [funnel, heap, calibration, cases]
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   stage:
@@ -37,7 +37,7 @@ properties:
     type: object
     additionalProperties: false
     required: [particle_diameters, gravity, contact, restitution_mapping, timestep, insertion_clearance,
-               min_insert_fraction, domain_half_width, chunk_time, snapshot_interval, fill, discharge]
+               min_insert_fraction, base_radius, chunk_time, snapshot_interval, fill, discharge]
     properties:
       particle_diameters: {type: array, minItems: 1, items: {$ref: "#/$defs/positive"}}
       gravity: {$ref: "#/$defs/positive"}
@@ -59,11 +59,24 @@ properties:
           rayleigh_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
       insertion_clearance: {type: number, minimum: 0}
       min_insert_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
-      domain_half_width: {$ref: "#/$defs/positive"}
+      base_radius: {$ref: "#/$defs/positive"}
       chunk_time: {$ref: "#/$defs/positive"}
       snapshot_interval: {$ref: "#/$defs/positive"}
       fill: {$ref: "#/$defs/stage"}
       discharge: {$ref: "#/$defs/stage"}
+  calibration:
+    type: object
+    additionalProperties: false
+    required: [cases, rolling_friction_range, angle_tolerance_deg, max_evaluations]
+    properties:
+      cases: {type: array, items: {type: string}, uniqueItems: true}
+      rolling_friction_range:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: number, minimum: 0}
+      angle_tolerance_deg: {$ref: "#/$defs/positive"}
+      max_evaluations: {type: integer, minimum: 2}
   cases:
     type: array
     minItems: 1
