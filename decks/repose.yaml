@@ -3,13 +3,14 @@
 # restitution study's mapping; particle counts and seeds from the scale (decks/scales/).
 
 # Figure 6: two cones; the outlet (15 mm) 60 mm above the glass base as in the paper; the cone
-# sizes are not in the paper: chosen to hold 12,000 particles of 1.54-2 mm with room to spare.
+# sizes are not in the paper: chosen to hold 12,000 particles of 1.54-2 mm (insert/pack places
+# non-overlapping spheres at random, about 35 % solid: a 91 cm3 funnel held only 7560).
 funnel:
   outlet_diameter: 0.015     # m
   outlet_height: 0.060       # m
   cones:                     # bottom to top
     - {top_diameter: 0.030, height: 0.020}
-    - {top_diameter: 0.070, height: 0.040}
+    - {top_diameter: 0.090, height: 0.060}
   bands_per_cone: 4
   segments: 48
 

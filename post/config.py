@@ -66,6 +66,9 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     _check_restitution(root / TABLES["restitution"][0], tables["restitution"], tables["materials"],
                        tables["measured_restitution"])
     _check_repose(root / TABLES["repose"][0], tables["repose"], tables["materials"], tables["measured_repose"])
+    size_case = tables["scale"]["repose"]["size_study"]["case"]
+    require_known(scale_path, "size_study", "repose.size_study.case", size_case,
+                  [c["id"] for c in tables["repose"]["cases"]])
     return tables
 
 

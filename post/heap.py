@@ -108,6 +108,7 @@ def heap_context(
         "n_particles": n_particles, "thermo_every": chunk,
         "snapshot_every": max(1, int(round(heap["snapshot_interval"] / dt))),
         "fill": stage(heap["fill"]), "discharge": stage(heap["discharge"]),
+        "stop_on_settling": True,
     }
 
 

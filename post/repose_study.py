@@ -171,6 +171,40 @@ def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] 
     return pd.DataFrame(rows)
 
 
+def size_study(tables: dict, restitution: dict, runs_root: Path) -> pd.DataFrame:
+    """Angle of repose against particle count for the scale's ``size_study`` (one case, fixed friction)."""
+    spec = tables["scale"]["repose"]["size_study"]
+    rows = []
+    for n in spec["particles"]:
+        for seed in range(spec["seeds"]):
+            run = run_case(tables, spec["case"], seed, restitution, runs_root, particles=n)
+            rows.append({key: run.get(key) for key in (
+                "case", "seed", "rolling_friction", "n_requested", "n_inserted", "angle_slicing_deg", "angle_conefit_deg",
+                "apex_height", "no_heap", "t_settled_s", "wall_time_s", "steps", "particle_steps_per_s")})
+            print(f"[size study] {n} particles, seed {seed}: slicing {run['angle_slicing_deg']:.1f} deg, "
+                  f"cone fit {run['angle_conefit_deg']:.1f} deg, {run['wall_time_s']:.0f} s", file=sys.stderr)
+    return pd.DataFrame(rows)
+
+
+def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
+    """Angle of repose and heap height against particle count."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax, ax_h) = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
+    ax.plot(frame["n_inserted"], frame["angle_slicing_deg"], "o", label="circle slicing")
+    ax.plot(frame["n_inserted"], frame["angle_conefit_deg"], "s", mfc="none", label="cone fit")
+    ax.set(xscale="log", xlabel="particles in the heap", ylabel="angle of repose (deg)",
+           title=f"{frame['case'].iloc[0]}, rolling friction {frame['rolling_friction'].iloc[0]}")
+    ax.legend()
+    ax_h.plot(frame["n_inserted"], 1e3 * frame["apex_height"], "o")
+    ax_h.set(xscale="log", xlabel="particles in the heap", ylabel="heap height (mm)", title="heap height")
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     """Angle of repose per case, both methods, with 95 % intervals."""
     import matplotlib
@@ -212,19 +246,21 @@ def _calibrated(paths: list[str]) -> dict[str, float]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.repose_study")
     sub = parser.add_subparsers(dest="step", required=True)
-    for name in ("heap", "calibrate", "summarize"):
+    for name in ("heap", "calibrate", "summarize", "size"):
         p = sub.add_parser(name)
         p.add_argument("--scale", default="default")
         p.add_argument("--root", default=".")
         p.add_argument("--out", required=True)
-    for name in ("heap", "calibrate"):
+    for name in ("heap", "calibrate", "size"):
         p = sub.choices[name]
-        p.add_argument("--case", required=True)
+        if name != "size":
+            p.add_argument("--case", required=True)
         p.add_argument("--restitution", required=True, help="results/restitution/calibration.csv")
         p.add_argument("--runs", required=True, help="root directory of the heap runs")
     h = sub.choices["heap"]
     h.add_argument("--seed", type=int, required=True)
     h.add_argument("--calibration", nargs="*", default=[], help="calibrated rolling frictions (JSON)")
+    sub.choices["size"].add_argument("--figure", required=True)
     s = sub.choices["summarize"]
     s.add_argument("--heaps", nargs="+", required=True)
     s.add_argument("--figure", required=True)
@@ -232,7 +268,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         tables = config.load_tables(args.root, args.scale)
-        if args.step in ("heap", "calibrate"):
+        if args.step in ("heap", "calibrate", "size"):
             restitution = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
         if args.step == "heap":
             case = next(c for c in tables["repose"]["cases"] if c["id"] == args.case)
@@ -240,6 +276,10 @@ def main(argv: list[str] | None = None) -> int:
             _write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
         elif args.step == "calibrate":
             _write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs)), args.out)
+        elif args.step == "size":
+            frame = size_study(tables, restitution, Path(args.runs))
+            plot_size_study(frame, Path(args.figure))
+            write_csv(frame, args.out)
         else:
             summary = summarize(tables, args.heaps, args.calibration)
             plot_summary(summary, Path(args.figure))

@@ -12,7 +12,7 @@ REPOSE_RUNS = f"{OUT}/repose/runs"
 
 
 def repose_outputs():
-    return [f"{OUT}/repose/summary.csv", f"{OUT}/repose/angles.png"]
+    return [f"{OUT}/repose/summary.csv", f"{OUT}/repose/angles.png", f"{OUT}/repose/angle_vs_particles.csv"]
 
 
 def calibrations_for(case_id):
@@ -86,3 +86,27 @@ rule repose_summary:
     shell:
         "{PYTHON} -m post.repose_study summarize --scale {SCALE} --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --figure {output.figure} > {log} 2>&1"
+
+
+rule repose_size_study:
+    """Angle of repose against particle count: the evidence for the scales' particle counts."""
+    output:
+        table=f"{OUT}/repose/angle_vs_particles.csv",
+        figure=report(f"{OUT}/repose/angle_vs_particles.png", caption="captions/angle_vs_particles.rst", category="Repose"),
+    input:
+        "templates/heap.in.j2",
+        "templates/_contact.j2",
+        restitution=f"{OUT}/restitution/calibration.csv",
+    params:
+        heap=REPOSE["heap"],
+        funnel=REPOSE["funnel"],
+        materials=study_params("materials"),
+        scale=REPOSE_SCALE,
+    threads: REPOSE_SCALE["ranks"]
+    log:
+        f"{OUT}/logs/repose/size_study.log",
+    benchmark:
+        f"{OUT}/benchmarks/repose/size_study.tsv"
+    shell:
+        "{PYTHON} -m post.repose_study size --scale {SCALE} --restitution {input.restitution}"
+        " --runs {REPOSE_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"

@@ -50,3 +50,18 @@ def test_every_heap_settled_with_particles_accounted_for(smoke_run):
         assert run["t_settled_s"] > run["t_plate_removed_s"]
     assert (smoke_run / "angles.png").stat().st_size > 10_000
     assert list((smoke_run / "runs").rglob("slicing.png"))
+
+
+def test_calibration_reports_its_outcome(smoke_run):
+    cal = json.loads((smoke_run / "calibration" / "sand.json").read_text())
+    assert cal["status"] in ("calibrated", "unreachable", "not_converged")
+    lo, hi = cal["evaluations"][0], cal["evaluations"][1]
+    # with seeds, a higher rolling friction gives a higher angle
+    assert hi["rolling_friction"] > lo["rolling_friction"]
+    assert hi["angle_slicing_deg"] > lo["angle_slicing_deg"] + 3.0
+    if cal["status"] == "unreachable":
+        # a bracket's end is never reported as calibrated
+        assert cal["rolling_friction"] is None and "reaches" in cal["message"]
+    summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
+    assert summary.loc["sand", "calibration"] == cal["status"]
+    assert summary.loc["rubber", "calibration"] == "table value"

@@ -6,3 +6,7 @@ repose:
   particles: 12000       # per heap
   seeds: 3            # replicate heaps per case: every angle is a mean over them
   ranks: 2            # MPI ranks per heap (threads of the job)
+  size_study:         # angle against particle count (shows which scale has a slope)
+    case: sand
+    particles: [1500, 3000, 6000, 12000]
+    seeds: 1

@@ -14,8 +14,16 @@ properties:
   repose:
     type: object
     additionalProperties: false
-    required: [particles, seeds, ranks]
+    required: [particles, seeds, ranks, size_study]
     properties:
+      size_study:
+        type: object
+        additionalProperties: false
+        required: [case, particles, seeds]
+        properties:
+          case: {type: string}
+          particles: {type: array, minItems: 2, items: {type: integer, minimum: 10}}
+          seeds: {type: integer, minimum: 1}
       particles: {type: integer, minimum: 10}
       seeds: {type: integer, minimum: 1}
       ranks: {type: integer, minimum: 1, maximum: 2}
