@@ -10,10 +10,12 @@
 include: "rules/common.smk"
 include: "rules/restitution.smk"
 include: "rules/repose.smk"
+include: "rules/segregation.smk"
 
 
 rule all:
     input:
         restitution_outputs(),
         repose_outputs(),
+        segregation_outputs(),
     default_target: True

@@ -10,3 +10,5 @@ repose:
     case: sand
     particles: [1500, 3000, 6000, 12000]
     seeds: 1
+segregation:
+  seeds: 6            # mixture heaps truncated and measured (the first repose seeds are reused)

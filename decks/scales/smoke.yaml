@@ -10,3 +10,5 @@ repose:
     case: sand
     particles: [500, 1000, 1500]
     seeds: 1
+segregation:
+  seeds: 3            # mixture heaps truncated and measured (the first repose seeds are reused)

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/scales/<scale>.yaml
 type: object
 additionalProperties: false
-required: [scale, restitution, repose]
+required: [scale, restitution, repose, segregation]
 properties:
   scale: {type: string, pattern: "^[a-z0-9_-]+$"}
   restitution:
@@ -27,3 +27,9 @@ properties:
       particles: {type: integer, minimum: 10}
       seeds: {type: integer, minimum: 1}
       ranks: {type: integer, minimum: 1, maximum: 2}
+  segregation:
+    type: object
+    additionalProperties: false
+    required: [seeds]
+    properties:
+      seeds: {type: integer, minimum: 2, description: mixture heaps analysed (seeds 0..n-1; the first are shared with the repose study)}

@@ -1,0 +1,42 @@
+# Segregation study: the repose study's 50/50 mixture heaps truncated at mid height, measured from
+# the particle data and by DIP of renderings (post/segregation.py, post/render.py, post/dip.py,
+# post/segregation_study.py).
+
+SEGREGATION_CASE = "mixture"
+SEGREGATION_SEEDS = list(range(TABLES["scale"]["segregation"]["seeds"]))
+
+
+def segregation_outputs():
+    return [f"{OUT}/segregation/summary.csv", f"{OUT}/segregation/fractions.png"]
+
+
+rule segregation_analyse:
+    """One mixture heap: truncation, particle-data fractions, renderings (Figure 8 analogues), DIP."""
+    output:
+        f"{OUT}/segregation/heaps/{{case}}/seed{{seed}}.json",
+    input:
+        heap=f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json",
+    params:
+        outdir=lambda w: f"{OUT}/segregation/images/{w.case}/seed{w.seed}",
+    log:
+        f"{OUT}/logs/segregation/{{case}}/seed{{seed}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/segregation/{{case}}/seed{{seed}}.tsv"
+    shell:
+        "{PYTHON} -m post.segregation_study analyse --scale {SCALE} --heap {input.heap}"
+        " --outdir {params.outdir} --out {output} > {log} 2>&1"
+
+
+rule segregation_summary:
+    """Sand fractions of circle and ring and Cs per method, mean over seeds with 95 % intervals."""
+    output:
+        rows=f"{OUT}/segregation/summary.csv",
+        stats=f"{OUT}/segregation/summary_stats.csv",
+        figure=report(f"{OUT}/segregation/fractions.png", caption="captions/segregation_fractions.rst", category="Segregation"),
+    input:
+        expand(f"{OUT}/segregation/heaps/{SEGREGATION_CASE}/seed{{seed}}.json", seed=SEGREGATION_SEEDS),
+    log:
+        f"{OUT}/logs/segregation/summary.log",
+    shell:
+        "{PYTHON} -m post.segregation_study summarize --scale {SCALE} --analyses {input}"
+        " --out {output.rows} --stats {output.stats} --figure {output.figure} > {log} 2>&1"
