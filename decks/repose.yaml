@@ -36,9 +36,9 @@ heap:
 # the mixture's angle is reported as a prediction.
 calibration:
   cases: [sand]
-  rolling_friction_range: [0.1, 1.5]
-  angle_tolerance_deg: 0.5
-  max_evaluations: 6
+  rolling_friction_range: [0.2, 1.2]
+  angle_tolerance_deg: 1.0        # a mean over 3 seeds is itself uncertain by about 2 degrees
+  max_evaluations: 5
 
 cases:
   - {id: sand, composition: {sand: 1.0}, measured: sand}

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -22,7 +21,7 @@ from scipy import stats
 
 from post import config, heap, repose
 from post.liggghts import LiggghtsError
-from post.restitution_study import write_csv
+from post.io import write_csv, write_json
 
 
 def restitution_of(calibration_csv: str | Path, mapping: str) -> dict[str, float]:
@@ -226,14 +225,6 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
-def _write_json(data: dict, path: str | Path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
-
-
 def _calibrated(paths: list[str]) -> dict[str, float]:
     out = {}
     for p in paths or []:
@@ -273,9 +264,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.step == "heap":
             case = next(c for c in tables["repose"]["cases"] if c["id"] == args.case)
             rolling = rolling_frictions(tables, case, _calibrated(args.calibration))
-            _write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
+            write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
         elif args.step == "calibrate":
-            _write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs)), args.out)
+            write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs)), args.out)
         elif args.step == "size":
             frame = size_study(tables, restitution, Path(args.runs))
             plot_size_study(frame, Path(args.figure))

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -20,16 +19,8 @@ import numpy as np
 import pandas as pd
 
 from post import config, restitution
+from post.io import write_csv
 from post.liggghts import LiggghtsError
-
-
-def write_csv(frame: pd.DataFrame, path: str | Path) -> None:
-    """Write ``frame`` to ``path`` atomically (temporary file, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    frame.to_csv(tmp, index=False)
-    os.replace(tmp, path)
 
 
 def run_sweep(tables: dict, series_id: str, workdir: Path) -> pd.DataFrame:

@@ -12,17 +12,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
-import os
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from post import config, repose, segregation
-from post.repose_study import _write_json, mean_ci95
-from post.restitution_study import write_csv
+from post.io import write_csv, write_json
+from post.repose_study import mean_ci95
 
 #: The paper's sand fractions (section "Segregation Ratio"): measured (DIP of a photograph) and
 #: its PFC simulation (DIP of a rendering).
@@ -132,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         tables = config.load_tables(args.root, args.scale)
         if args.step == "analyse":
-            _write_json(analyse(tables, Path(args.heap), Path(args.outdir)), args.out)
+            write_json(analyse(tables, Path(args.heap), Path(args.outdir)), args.out)
         else:
             rows, stats = summarize(args.analyses)
             plot_summary(stats, Path(args.figure))

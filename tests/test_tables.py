@@ -6,7 +6,6 @@ Each case edits one table of a copy of the project and runs the real ``snakemake
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

@@ -1,4 +1,5 @@
-"""The repose study end to end at the smoke scale: real Snakemake, real LIGGGHTS heaps on 2 ranks.
+"""The repose and segregation studies end to end at the smoke scale: real Snakemake, real LIGGGHTS
+heaps on 2 ranks, real renderings through OpenCV.
 
 Smoke heaps (1500 particles) are too small for a meaningful angle; this checks the plumbing:
 every case over every seed, both methods, intervals, and the outputs a user opens.
@@ -25,7 +26,8 @@ def smoke_run(tmp_path_factory, root):
         source = root / part
         (shutil.copytree if source.is_dir() else shutil.copy)(source, work / part)
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/repose/summary.csv", "--config", "scale=smoke"],
+        [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/repose/summary.csv",
+         "results/smoke/segregation/summary.csv", "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -65,3 +67,19 @@ def test_calibration_reports_its_outcome(smoke_run):
     summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
     assert summary.loc["sand", "calibration"] == cal["status"]
     assert summary.loc["rubber", "calibration"] == "table value"
+
+
+def test_segregation_by_particles_and_by_dip_of_renderings(smoke_run):
+    rows = pd.read_csv(smoke_run.parent / "segregation" / "summary.csv")
+    for column in ("case", "seed", "method", "sand_fraction_inner", "sand_fraction_outer", "Cs"):
+        assert column in rows
+    assert {"particles", "dip_render"} <= set(rows["method"])
+    assert rows["seed"].nunique() >= 3
+    wide = rows.pivot(index="seed", columns="method", values=["sand_fraction_inner", "sand_fraction_outer"])
+    for region in ("sand_fraction_inner", "sand_fraction_outer"):
+        error = (wide[region]["dip_render"] - wide[region]["particles"]).abs()
+        assert (error < 0.05).all(), error  # DIP of the rendering agrees with the particle data
+    assert np.isfinite(rows["Cs"]).all()
+    images = smoke_run.parent / "segregation" / "images" / "mixture" / "seed0"
+    for name in ("elevation_paper", "plan_paper", "truncated_plan_paper", "truncated_plan_photo"):
+        assert (images / f"{name}.png").stat().st_size > 10_000
