@@ -1,7 +1,8 @@
-"""A real smoke-scale funnel heap (LIGGGHTS, 2 MPI ranks, about 15 s): the run mechanics.
+"""Real funnel heaps (LIGGGHTS, 2 MPI ranks).
 
-Checks what a heap run guarantees: it stops because the heap settled (not at the time limit),
-the funnel is empty, inserted = heap + scattered, and the dumps ParaView opens exist.
+A smoke heap (1000 particles, about 15 s) checks what a heap run guarantees: it stops because the
+heap settled (not at the time limit), the funnel is empty, particles are accounted for, and the
+dumps ParaView opens exist. A 3000-particle heap (about 45 s) checks the two angle methods agree.
 """
 
 import json
@@ -64,3 +65,15 @@ def test_heap_that_never_settles_fails_loudly(tmp_path, tables_):
     with pytest.raises(liggghts.LiggghtsError, match="never settled"):
         heap.run_heap(tmp_path, context, rep["funnel"], 0.97)
     assert not (tmp_path / "heap.json").exists()
+
+
+def test_both_methods_agree_on_a_heap_with_a_slope(tmp_path, tables_):
+    # 3000 particles: the smallest sand heap with a slope (results/repose/angle_vs_particles.png)
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "sand")
+    context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 3000, seed=0, ranks=2)
+    heap.run_heap(tmp_path, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
+    positions, radii, _ = repose.read_dump(tmp_path / "final.vtk")
+    result = repose.measure_repose(positions, radii)
+    assert 15.0 < result.angle_slicing_deg < 40.0
+    assert abs(result.angle_slicing_deg - result.angle_conefit_deg) < 2.5
