@@ -34,9 +34,9 @@ install_python() {
     local stamp=.venv/.installed-pyproject
     if ! cmp -s pyproject.toml "$stamp"; then
         echo "setup: installing Python dependencies into .venv"
-        .venv/bin/python -m pip install -q --upgrade pip 2>&1 | grep -v "is ignored" || true
-        .venv/bin/python -m pip install -q -e ".[test]" 2>&1 | grep -v "is ignored" || true
-        .venv/bin/python -c "import post, snakemake, pyvista, cv2, scipy" 
+        .venv/bin/python -m pip install -q --upgrade pip
+        .venv/bin/python -m pip install -q -e ".[test]"
+        .venv/bin/python -c "import post, snakemake, pyvista, vtk, cv2, scipy, pandas, jinja2, jsonschema, yaml, matplotlib, pytest"
         cp pyproject.toml "$stamp"
     fi
 }

@@ -40,6 +40,9 @@ calibration:
   angle_tolerance_deg: 1.0        # a mean over 3 seeds is itself uncertain by about 2 degrees
   max_evaluations: 5
 
+analysis:
+  disagreement_deg: 1.5    # slicing and cone-fit angles further apart than this are flagged
+
 cases:
   - {id: sand, composition: {sand: 1.0}, measured: sand}
   - {id: rubber, composition: {rubber: 1.0}, measured: rubber}

@@ -22,6 +22,8 @@ TABLES = {
     "measured_restitution": ("decks/measured/restitution.yaml", "measured_restitution"),
     "repose": ("decks/repose.yaml", "repose"),
     "measured_repose": ("decks/measured/repose.yaml", "measured_repose"),
+    "segregation": ("decks/segregation.yaml", "segregation"),
+    "measured_segregation": ("decks/measured/segregation.yaml", "measured_segregation"),
 }
 
 
@@ -66,10 +68,46 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     _check_restitution(root / TABLES["restitution"][0], tables["restitution"], tables["materials"],
                        tables["measured_restitution"])
     _check_repose(root / TABLES["repose"][0], tables["repose"], tables["materials"], tables["measured_repose"])
+    _check_drop_matches_measurement(root / TABLES["restitution"][0], tables["restitution"], tables["measured_restitution"])
+    _check_heap_inputs(root / TABLES["repose"][0], tables)
+    seg_path, seg = root / TABLES["segregation"][0], tables["segregation"]
+    require_known(seg_path, seg["case"], "case", seg["case"], [c["id"] for c in tables["repose"]["cases"]])
+    seg_case = next(c for c in tables["repose"]["cases"] if c["id"] == seg["case"])
+    require_known(seg_path, seg["case"], "sand_material", seg["sand_material"], seg_case["composition"])
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])
     return tables
+
+
+def _check_drop_matches_measurement(path: Path, table: dict, measured: dict) -> None:
+    """The simulated drop must be the measured one: same drop height and bead radius."""
+    drop = table["drop_test"]
+    for field, key in (("drop_height", "drop_height_mm"), ("bead_radius", "bead_radius_mm")):
+        m = measured[key]
+        if abs(drop[field] * 1e3 - m["value"]) > m["uncertainty"]:
+            raise TableError(f"{path}: field 'drop_test.{field}': {drop[field]} m differs from the measured "
+                             f"{m['value']} +- {m['uncertainty']} mm (decks/measured/restitution.yaml, {key})")
+
+
+def _check_heap_inputs(path: Path, tables: dict) -> None:
+    """Every heap material has a wall to stand on, frictions, and a restitution calibration."""
+    mats = tables["materials"]["materials"]
+    if "wall" not in mats:
+        raise TableError(f"{TABLES['materials'][0]}: field 'materials.wall': the walls' material is missing")
+    calibrated = {c["material"] for c in tables["restitution"]["calibration"]["cases"]}
+    mapping = tables["repose"]["heap"]["restitution_mapping"]
+    if mapping not in tables["restitution"]["calibration"]["mappings"]:
+        raise TableError(f"{path}: field 'heap.restitution_mapping': {mapping!r} is not among the restitution "
+                         f"study's mappings {tables['restitution']['calibration']['mappings']} (decks/restitution.yaml)")
+    for case in tables["repose"]["cases"]:
+        for name in case["composition"]:
+            for prop in ("sliding_friction", "rolling_friction"):
+                if prop not in mats[name]:
+                    raise TableError(f"{TABLES['materials'][0]}: case {name!r}: field '{prop}': required for a heap material")
+            if name not in calibrated:
+                raise TableError(f"{path}: case {case['id']!r}: field 'composition.{name}': no restitution "
+                                 f"calibration case for material {name!r} in decks/restitution.yaml")
 
 
 def _check_repose(path: Path, table: dict, materials: dict, measured: dict) -> None:

@@ -1,7 +1,9 @@
 """Workflow steps of the repose study (rules in ``rules/repose.smk``).
 
-    python -m post.repose_study heap      --scale S --case ID --seed K --restitution CSV --workdir DIR --out JSON
-    python -m post.repose_study summarize --scale S --heaps JSON... --out CSV --figure PNG
+    python -m post.repose_study heap      --scale S --case ID --seed K --restitution CSV... --runs DIR [--calibration JSON...] --out JSON
+    python -m post.repose_study calibrate --scale S --case ID --restitution CSV... --runs DIR --out JSON
+    python -m post.repose_study size      --scale S --restitution CSV... --runs DIR --out CSV --figure PNG
+    python -m post.repose_study summarize --scale S --heaps JSON... [--calibration JSON...] --out CSV --figure PNG
 
 One heap is one sample: the summary reports per case the mean over seeds with a 95 % interval
 (Student t).
@@ -24,12 +26,12 @@ from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
 
 
-def restitution_of(calibration_csv: str | Path, mapping: str) -> dict[str, float]:
-    """Material -> input restitution under ``mapping`` from the restitution study's table."""
-    table = pd.read_csv(calibration_csv)
+def restitution_of(calibration_csvs: list[str | Path], mapping: str) -> dict[str, float]:
+    """Material -> input restitution under ``mapping`` from the restitution study's rows."""
+    table = pd.concat([pd.read_csv(p) for p in calibration_csvs], ignore_index=True)
     rows = table[table["mapping"] == mapping]
     if rows.empty:
-        raise ValueError(f"{calibration_csv}: no rows for restitution mapping {mapping!r}")
+        raise ValueError(f"{', '.join(map(str, calibration_csvs))}: no rows for restitution mapping {mapping!r}")
     return dict(zip(rows["material"], rows["e_input"]))
 
 
@@ -64,7 +66,7 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
     about = {"case": case_id, "seed": seed, "workdir": str(workdir),
              "rolling_friction": ";".join(f"{m}={v:.4g}" for m, v in rolling.items())}
     try:
-        result = repose.measure_repose(positions, radii)
+        result = repose.measure_repose(positions, radii, disagreement_threshold_deg=rep["analysis"]["disagreement_deg"])
     except ValueError as err:
         # The particles spread into a layer with no connected body at the axis: a heap with no
         # slope. Its angle is recorded as 0 (what a protractor would read), flagged as no_heap.
@@ -72,8 +74,7 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
         return {**about, **summary, "no_heap": True, "no_heap_reason": str(err), "angle_slicing_deg": 0.0,
                 "angle_conefit_deg": 0.0, "methods_disagree": False, "apex_height": 0.0,
                 "n_heap": in_heap, "n_scattered": len(radii) - in_heap}
-    if not (workdir / "slicing.png").exists():
-        repose.plot_slicing(result, workdir / "slicing.png")
+    repose.plot_slicing(result, workdir / "slicing.png")
     return {**about, **summary, "no_heap": False, **result.to_dict()}
 
 
@@ -146,7 +147,7 @@ def mean_ci95(values) -> tuple[float, float]:
 def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] = ()) -> pd.DataFrame:
     """Per case: rolling friction used, both angles (mean, 95 % interval), seeds, flags, calibration."""
     runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
-    calibrations = {c["case"]: c for c in (json.loads(Path(p).read_text()) for p in calibration_jsons)}
+    by_material = {c["material"]: c for c in (json.loads(Path(p).read_text()) for p in calibration_jsons)}
     rows = []
     for case in tables["repose"]["cases"]:
         sub = runs[runs["case"] == case["id"]]
@@ -159,13 +160,13 @@ def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] 
             "case": case["id"], "material": "+".join(case["composition"]), "rolling_friction": rolling,
             "angle_slicing_deg": slicing, "angle_slicing_ci95": slicing_ci,
             "angle_conefit_deg": conefit, "angle_conefit_ci95": conefit_ci,
-            "methods_disagree": bool(abs(slicing - conefit) > 1.5),
+            "methods_disagree": bool(abs(slicing - conefit) > tables["repose"]["analysis"]["disagreement_deg"]),
             "measured_deg": tables["measured_repose"]["angles_deg"].get(case.get("measured") or "", {}).get("value", math.nan),
             "n_seeds": len(sub), "n_no_heap": int(sub["no_heap"].sum()), "n_inserted_mean": sub["n_inserted"].mean(),
             "n_scattered_mean": sub["n_scattered"].mean(), "n_rolled_off_mean": sub["n_rolled_off"].mean(), "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(),
             "wall_time_s_mean": sub["wall_time_s"].mean(),
-            "calibration": calibrations.get(case["id"], {}).get("status", "table value"),
-            "calibration_message": calibrations.get(case["id"], {}).get("message", ""),
+            "calibration": ";".join(f"{m}={by_material.get(m, {}).get('status', 'table value')}" for m in case["composition"]),
+            "calibration_message": " ".join(by_material.get(m, {}).get("message", "") for m in case["composition"]).strip(),
         })
     return pd.DataFrame(rows)
 
@@ -229,7 +230,8 @@ def _calibrated(paths: list[str]) -> dict[str, float]:
     out = {}
     for p in paths or []:
         cal = json.loads(Path(p).read_text())
-        if cal["status"] == "calibrated":
+        # not converged within max_evaluations: the best value found is still the best estimate
+        if cal["status"] in ("calibrated", "not_converged"):
             out[cal["material"]] = cal["rolling_friction"]
     return out
 
@@ -246,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
         p = sub.choices[name]
         if name != "size":
             p.add_argument("--case", required=True)
-        p.add_argument("--restitution", required=True, help="results/restitution/calibration.csv")
+        p.add_argument("--restitution", nargs="+", required=True, help="restitution calibration rows (CSV)")
         p.add_argument("--runs", required=True, help="root directory of the heap runs")
     h = sub.choices["heap"]
     h.add_argument("--seed", type=int, required=True)
@@ -275,8 +277,8 @@ def main(argv: list[str] | None = None) -> int:
             summary = summarize(tables, args.heaps, args.calibration)
             plot_summary(summary, Path(args.figure))
             write_csv(summary, args.out)
-    except (config.TableError, LiggghtsError, ValueError) as err:
-        print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
+    except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
+        print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)
         return 1
     return 0
 

@@ -219,7 +219,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(row, args.out)
         else:
             summarize(tables, args.sweep, args.calibration, Path(args.outdir))
-    except (config.TableError, LiggghtsError, ValueError) as err:
+    except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
         print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
         return 1
     return 0

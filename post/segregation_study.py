@@ -21,10 +21,6 @@ from post import config, repose, segregation
 from post.io import write_csv, write_json
 from post.repose_study import mean_ci95
 
-#: The paper's sand fractions (section "Segregation Ratio"): measured (DIP of a photograph) and
-#: its PFC simulation (DIP of a rendering).
-PAPER = {"measured": {"inner": 0.6986, "outer": 0.3209}, "simulated": {"inner": 0.6600, "outer": 0.3909}}
-
 #: Estimators written to the summary: method name -> key of ``segregation.analyse_heap``.
 PARTICLE_METHODS = {"particles": "plan_view", "particles_volume_layer": "volume_layer", "particles_volume": "volume"}
 
@@ -33,30 +29,30 @@ def analyse(tables: dict, heap_json: Path, outdir: Path) -> dict:
     """Truncate one mixture heap, measure it from the particle data and by DIP of renderings."""
     from post import dip, render
 
+    spec = tables["segregation"]
     run = json.loads(heap_json.read_text())
     case = next(c for c in tables["repose"]["cases"] if c["id"] == run["case"])
-    types = [m for m in case["composition"] if case["composition"][m] > 0] + ["wall"]
-    sand_type = types.index("sand") + 1
+    types = [m for m in case["composition"] if case["composition"][m] > 0] + ["wall"]  # as post.heap numbers them
+    sand_type = types.index(spec["sand_material"]) + 1
     positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r, is_sand = positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
-    result = segregation.analyse_heap(p, r, is_sand)
+    result = segregation.analyse_heap(p, r, is_sand, cut_fraction=spec["cut_fraction"])
     kept = segregation.truncate(p, r, result["z_cut"])
     outdir.mkdir(parents=True, exist_ok=True)
-    plotter = render.make_plotter((1000, 1000))
+    size = (spec["render_size"], spec["render_size"])
+    plotter = render.make_plotter(size)
     views = {
         "elevation_paper": (p, r, is_sand, "elevation", "paper"),
         "plan_paper": (p, r, is_sand, "plan", "paper"),
         "truncated_plan_paper": (p[kept], r[kept], is_sand[kept], "plan", "paper"),
         "truncated_plan_photo": (p[kept], r[kept], is_sand[kept], "plan", "photo"),
     }
-    geometry = {}
     for name, (pp, rr, ss, view, palette) in views.items():
-        rgb, pixels = render.render_heap(pp, rr, ss, view=view, palette=palette, plotter=plotter)
+        rgb, pixels = render.render_heap(pp, rr, ss, view=view, palette=palette, window_size=size, plotter=plotter)
         render.save_png(rgb, outdir / f"{name}.png")
-        geometry[name] = pixels
         if name == "truncated_plan_photo":
-            found = dip.analyse_image(rgb)
+            found = dip.analyse_image(rgb, threshold=spec["dip"]["threshold"], background=spec["dip"]["background"])
             render.save_png(dip.overlay(rgb, found), outdir / "truncated_plan_dip_overlay.png")
             result["dip_render"] = found.to_dict()
             result["dip_render"]["radius_true_px"] = pixels.length_to_pixels(result["base_radius"])
@@ -89,7 +85,7 @@ def summarize(analyses: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
     return rows, pd.DataFrame(stats)
 
 
-def plot_summary(stats: pd.DataFrame, path: Path) -> None:
+def plot_summary(stats: pd.DataFrame, paper: dict, path: Path) -> None:
     """Sand fractions of circle and ring per method (95 % intervals) beside the paper's values."""
     import matplotlib
 
@@ -103,8 +99,11 @@ def plot_summary(stats: pd.DataFrame, path: Path) -> None:
             ax.errorbar(getattr(row, f"sand_fraction_{region}_mean") * 100, y + 0.12 * (j + 1),
                         xerr=getattr(row, f"sand_fraction_{region}_ci95") * 100, fmt="o", capsize=3,
                         color=f"C{j}", label=row.method if k == 0 else None)
-        ax.plot(PAPER["measured"][region] * 100, y, "k*", ms=12, label="paper, measured" if k == 0 else None)
-        ax.plot(PAPER["simulated"][region] * 100, y, "kx", ms=10, label="paper, simulated" if k == 0 else None)
+        key = f"sand_fraction_{region}"
+        ax.errorbar(paper["measured"][key]["value"] * 100, y, xerr=paper["measured"][key]["uncertainty"] * 100,
+                    fmt="k*", ms=12, capsize=3, label="paper, measured" if k == 0 else None)
+        ax.errorbar(paper["simulated"][key]["value"] * 100, y, xerr=paper["simulated"][key]["uncertainty"] * 100,
+                    fmt="kx", ms=10, capsize=3, label="paper, simulated" if k == 0 else None)
     ax.set_yticks([0.3, 1.3], ["central circle", "peripheral ring"])
     ax.set(xlabel="sand fraction (%)", title="Truncated mixture heap: sand fractions (mean over seeds, 95 % interval)")
     ax.legend(fontsize=8, loc="best")
@@ -132,10 +131,10 @@ def main(argv: list[str] | None = None) -> int:
             write_json(analyse(tables, Path(args.heap), Path(args.outdir)), args.out)
         else:
             rows, stats = summarize(args.analyses)
-            plot_summary(stats, Path(args.figure))
+            plot_summary(stats, tables["measured_segregation"], Path(args.figure))
             write_csv(stats, args.stats)
             write_csv(rows, args.out)
-    except (config.TableError, ValueError) as err:
+    except (config.TableError, ValueError, KeyError, OSError) as err:
         print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
         return 1
     return 0

@@ -98,6 +98,8 @@ def _case_of(instance: Any, path: list) -> tuple[str | None, str]:
             break  # a missing or unknown field: it names the end of the path
         if isinstance(step, int) and isinstance(node, dict) and "id" in node:
             case, below = str(node["id"]), []
+        elif isinstance(step, int) and isinstance(node, dict) and isinstance(node.get("between"), list):
+            case, below = "-".join(map(str, node["between"])), []  # a pair is named by its materials
     return case, ".".join(str(p) for p in below)
 
 

@@ -11,6 +11,8 @@ except TableError as err:
     sys.exit(f"Error in the case tables:\n{err}")
 
 OUT = "results" if SCALE == "default" else f"results/{SCALE}"
+# Jobs read the same tables as the parse step, wherever snakemake is started from.
+BASEDIR = workflow.basedir
 PYTHON = sys.executable
 
 
@@ -20,3 +22,8 @@ def study_params(*keys):
     for key in keys:
         node = node[key]
     return node
+
+
+def by_id(items, item_id):
+    """The item of a case list with this id."""
+    return next(item for item in items if item["id"] == item_id)

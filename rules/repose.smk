@@ -9,6 +9,21 @@ CALIBRATED_CASES = REPOSE["calibration"]["cases"]
 # the material each calibrated one-material case calibrates
 CALIBRATED_MATERIAL = {c["id"]: next(iter(c["composition"])) for c in REPOSE["cases"] if c["id"] in CALIBRATED_CASES}
 REPOSE_RUNS = f"{OUT}/repose/runs"
+# the size study has its own runs: a job never shares a run directory with another job
+SIZE_STUDY_RUNS = f"{OUT}/repose/runs_size_study"
+# what a heap needs of the scale (the seed count and the size study do not change a heap)
+HEAP_SCALE = {k: REPOSE_SCALE[k] for k in ("particles", "ranks")}
+MAPPING = REPOSE["heap"]["restitution_mapping"]
+
+
+def restitution_for(materials):
+    """The restitution calibration rows (one per material) a heap of these materials reads."""
+    cases = TABLES["restitution"]["calibration"]["cases"]
+    return [f"{OUT}/restitution/calibration/{c['id']}-{MAPPING}.csv" for c in cases if c["material"] in materials]
+
+
+def repose_case(case_id):
+    return by_id(REPOSE["cases"], case_id)
 
 
 def repose_outputs():
@@ -28,14 +43,14 @@ rule repose_calibrate:
     input:
         "templates/heap.in.j2",
         "templates/_contact.j2",
-        restitution=f"{OUT}/restitution/calibration.csv",
+        restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
     params:
-        case=lambda w: next(c for c in REPOSE["cases"] if c["id"] == w.case),
+        case=lambda w: repose_case(w.case),
         calibration=REPOSE["calibration"],
         heap=REPOSE["heap"],
         funnel=REPOSE["funnel"],
         materials=study_params("materials"),
-        measured=study_params("measured_repose"),
+        measured=lambda w: TABLES["measured_repose"]["angles_deg"][repose_case(w.case)["measured"]],
         scale=REPOSE_SCALE,
     threads: REPOSE_SCALE["ranks"]
     log:
@@ -43,7 +58,7 @@ rule repose_calibrate:
     benchmark:
         f"{OUT}/benchmarks/repose/calibration/{{case}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study calibrate --scale {SCALE} --case {wildcards.case}"
+        "{PYTHON} -m post.repose_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case}"
         " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output} > {log} 2>&1"
 
 
@@ -54,21 +69,21 @@ rule repose_heap:
     input:
         "templates/heap.in.j2",
         "templates/_contact.j2",
-        restitution=f"{OUT}/restitution/calibration.csv",
+        restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
         calibration=lambda w: calibrations_for(w.case),
     params:
-        case=lambda w: next(c for c in REPOSE["cases"] if c["id"] == w.case),
+        case=lambda w: repose_case(w.case),
         heap=REPOSE["heap"],
         funnel=REPOSE["funnel"],
         materials=study_params("materials"),
-        scale=REPOSE_SCALE,
+        scale=HEAP_SCALE,
     threads: REPOSE_SCALE["ranks"]
     log:
         f"{OUT}/logs/repose/{{case}}/seed{{seed}}.log",
     benchmark:
         f"{OUT}/benchmarks/repose/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study heap --scale {SCALE} --case {wildcards.case} --seed {wildcards.seed}"
+        "{PYTHON} -m post.repose_study heap --root {BASEDIR} --scale {SCALE} --case {wildcards.case} --seed {wildcards.seed}"
         " --restitution {input.restitution} --calibration {input.calibration} --runs {REPOSE_RUNS}"
         " --out {output} > {log} 2>&1"
 
@@ -81,10 +96,14 @@ rule repose_summary:
     input:
         heaps=expand(f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json", case=REPOSE_CASES, seed=REPOSE_SEEDS),
         calibration=expand(f"{OUT}/repose/calibration/{{case}}.json", case=CALIBRATED_CASES),
+    params:
+        cases=REPOSE["cases"],
+        measured=study_params("measured_repose"),
+        analysis=REPOSE["analysis"],
     log:
         f"{OUT}/logs/repose/summary.log",
     shell:
-        "{PYTHON} -m post.repose_study summarize --scale {SCALE} --heaps {input.heaps}"
+        "{PYTHON} -m post.repose_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --figure {output.figure} > {log} 2>&1"
 
 
@@ -96,8 +115,9 @@ rule repose_size_study:
     input:
         "templates/heap.in.j2",
         "templates/_contact.j2",
-        restitution=f"{OUT}/restitution/calibration.csv",
+        restitution=lambda w: restitution_for(repose_case(REPOSE_SCALE["size_study"]["case"])["composition"]),
     params:
+        case=repose_case(REPOSE_SCALE["size_study"]["case"]),
         heap=REPOSE["heap"],
         funnel=REPOSE["funnel"],
         materials=study_params("materials"),
@@ -108,5 +128,5 @@ rule repose_size_study:
     benchmark:
         f"{OUT}/benchmarks/repose/size_study.tsv"
     shell:
-        "{PYTHON} -m post.repose_study size --scale {SCALE} --restitution {input.restitution}"
-        " --runs {REPOSE_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"
+        "{PYTHON} -m post.repose_study size --root {BASEDIR} --scale {SCALE} --restitution {input.restitution}"
+        " --runs {SIZE_STUDY_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"

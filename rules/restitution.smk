@@ -11,6 +11,16 @@ CALIBRATION_JOBS = [
 ]
 
 
+def calibration_case(case_id):
+    return by_id(RESTITUTION["calibration"]["cases"], case_id)
+
+
+def measured_bead(bead):
+    """The measured values one calibration reads: its bead, the drop height and the bead radius."""
+    measured = TABLES["measured_restitution"]
+    return {"bead": measured["beads"][bead], "H": measured["drop_height_mm"], "r": measured["bead_radius_mm"]}
+
+
 def restitution_outputs():
     return [
         f"{OUT}/restitution/alpha_vs_zeta.csv",
@@ -28,7 +38,7 @@ rule restitution_sweep:
         "templates/drop.in.j2",
         "templates/_contact.j2",
     params:
-        series=lambda w: next(s for s in RESTITUTION["sweep"]["series"] if s["id"] == w.series),
+        series=lambda w: by_id(RESTITUTION["sweep"]["series"], w.series),
         sweep={k: v for k, v in RESTITUTION["sweep"].items() if k != "series"},
         drop=RESTITUTION["drop_test"],
         points=TABLES["scale"]["restitution"],
@@ -38,7 +48,7 @@ rule restitution_sweep:
     benchmark:
         f"{OUT}/benchmarks/restitution/sweep/{{series}}.tsv"
     shell:
-        "{PYTHON} -m post.restitution_study sweep --scale {SCALE} --series {wildcards.series}"
+        "{PYTHON} -m post.restitution_study sweep --root {BASEDIR} --scale {SCALE} --series {wildcards.series}"
         " --out {output} --workdir {params.workdir} > {log} 2>&1"
 
 
@@ -53,9 +63,9 @@ rule restitution_calibrate:
     wildcard_constraints:
         mapping="paper|calibrated",
     params:
-        case=lambda w: next(c for c in RESTITUTION["calibration"]["cases"] if c["id"] == w.case),
-        materials=study_params("materials", "materials"),
-        measured=study_params("measured_restitution"),
+        case=lambda w: calibration_case(w.case),
+        materials=lambda w: {m: TABLES["materials"]["materials"][m] for m in (calibration_case(w.case)["material"], "wall")},
+        measured=lambda w: measured_bead(calibration_case(w.case)["measured"]),
         drop=RESTITUTION["drop_test"],
         xtol=RESTITUTION["calibration"]["xtol"],
         workdir=lambda w: f"{OUT}/restitution/runs/calibration/{w.case}-{w.mapping}",
@@ -64,7 +74,7 @@ rule restitution_calibrate:
     benchmark:
         f"{OUT}/benchmarks/restitution/calibration/{{case}}-{{mapping}}.tsv"
     shell:
-        "{PYTHON} -m post.restitution_study calibrate --scale {SCALE} --case {wildcards.case}"
+        "{PYTHON} -m post.restitution_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case}"
         " --mapping {wildcards.mapping} --out {output.row} --history {output.history}"
         " --workdir {params.workdir} > {log} 2>&1"
 
@@ -90,8 +100,9 @@ rule restitution_summary:
         calibration=[f"{OUT}/restitution/calibration/{c}-{m}.csv" for c, m in CALIBRATION_JOBS],
     params:
         outdir=f"{OUT}/restitution",
+        measured=study_params("measured_restitution"),
     log:
         f"{OUT}/logs/restitution/summary.log",
     shell:
-        "{PYTHON} -m post.restitution_study summarize --scale {SCALE} --sweep {input.sweep}"
+        "{PYTHON} -m post.restitution_study summarize --root {BASEDIR} --scale {SCALE} --sweep {input.sweep}"
         " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"

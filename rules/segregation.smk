@@ -2,7 +2,8 @@
 # the particle data and by DIP of renderings (post/segregation.py, post/render.py, post/dip.py,
 # post/segregation_study.py).
 
-SEGREGATION_CASE = "mixture"
+SEGREGATION = TABLES["segregation"]
+SEGREGATION_CASE = SEGREGATION["case"]
 SEGREGATION_SEEDS = list(range(TABLES["scale"]["segregation"]["seeds"]))
 
 
@@ -18,12 +19,13 @@ rule segregation_analyse:
         heap=f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json",
     params:
         outdir=lambda w: f"{OUT}/segregation/images/{w.case}/seed{w.seed}",
+        analysis={k: v for k, v in SEGREGATION.items() if k != "paper"},
     log:
         f"{OUT}/logs/segregation/{{case}}/seed{{seed}}.log",
     benchmark:
         f"{OUT}/benchmarks/segregation/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.segregation_study analyse --scale {SCALE} --heap {input.heap}"
+        "{PYTHON} -m post.segregation_study analyse --root {BASEDIR} --scale {SCALE} --heap {input.heap}"
         " --outdir {params.outdir} --out {output} > {log} 2>&1"
 
 
@@ -35,8 +37,10 @@ rule segregation_summary:
         figure=report(f"{OUT}/segregation/fractions.png", caption="captions/segregation_fractions.rst", category="Segregation"),
     input:
         expand(f"{OUT}/segregation/heaps/{SEGREGATION_CASE}/seed{{seed}}.json", seed=SEGREGATION_SEEDS),
+    params:
+        paper=study_params("measured_segregation"),
     log:
         f"{OUT}/logs/segregation/summary.log",
     shell:
-        "{PYTHON} -m post.segregation_study summarize --scale {SCALE} --analyses {input}"
+        "{PYTHON} -m post.segregation_study summarize --root {BASEDIR} --scale {SCALE} --analyses {input}"
         " --out {output.rows} --stats {output.stats} --figure {output.figure} > {log} 2>&1"

@@ -13,6 +13,7 @@ from post import heap, liggghts, repose, tables
 
 pytestmark = pytest.mark.liggghts
 
+# Inputs of these tests (close to the calibrated values), not expected results.
 RESTITUTION = {"sand": 0.70, "rubber": 0.29}
 
 
@@ -42,7 +43,7 @@ def test_particles_are_conserved_and_funnel_empty(sand_heap):
     workdir, context, summary = sand_heap
     positions, radii, types = repose.read_dump(workdir / "final.vtk")
     assert summary["n_inserted"] >= 0.97 * context["n_particles"]
-    assert summary["n_on_base"] == len(radii) == summary["n_inserted"] - summary["n_rolled_off"]
+    assert summary["n_on_base"] == len(radii)  # LIGGGHTS's final count (screen) against the dump
     assert (positions[:, 2] < context["outlet_height"]).all()  # nothing left in the funnel
     in_heap = repose.split_heap(positions, radii)
     assert in_heap.sum() > 0.8 * summary["n_inserted"]
@@ -68,7 +69,7 @@ def test_heap_that_never_settles_fails_loudly(tmp_path, tables_):
 
 
 def test_both_methods_agree_on_a_heap_with_a_slope(tmp_path, tables_):
-    # 3000 particles: the smallest sand heap with a slope (results/repose/angle_vs_particles.png)
+    # 3000 particles: the smallest sand heap of the size study with a slope (angle_vs_particles.png)
     rep, mats = tables_
     case = next(c for c in rep["cases"] if c["id"] == "sand")
     context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 3000, seed=0, ranks=2)

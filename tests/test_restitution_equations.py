@@ -53,9 +53,10 @@ def test_measured_rebound_matches_paper_alpha(root):
     silica = config.measured_rebound(tables["measured_restitution"], "silica")
     rubber = config.measured_rebound(tables["measured_restitution"], "rubber")
     assert silica["alpha"] == pytest.approx(0.49, abs=0.005)
-    # the paper's 0.078 is 2.3 thousandths below Eq. (2) of its own 31.9 mm: within the uncertainty
-    assert rubber["alpha"] == pytest.approx(0.078, abs=3 * rubber["alpha_u"])
-    assert 0 < silica["alpha_u"] < 0.01
+    # the paper's 0.078 is 2.3 thousandths below Eq. (2) of its own 31.9 mm: (26.9/335)
+    assert rubber["alpha"] == pytest.approx(26.9 / 335.0, rel=1e-9)
+    # 1 mm reading uncertainty on h over H - r = 335 mm dominates alpha's uncertainty
+    assert silica["alpha_u"] == pytest.approx(1.0 / 335.0, rel=0.15)
 
 
 def test_swapped_damping_ratios_are_detected():

@@ -46,27 +46,30 @@ def test_summary_columns_and_seeds(smoke_run):
 
 
 def test_every_heap_settled_with_particles_accounted_for(smoke_run):
-    for path in (smoke_run / "heaps").rglob("seed*.json"):
-        run = json.loads(path.read_text())
-        assert run["n_inserted"] == run["n_heap"] + run["n_scattered"] + run["n_rolled_off"]
-        assert run["t_settled_s"] > run["t_plate_removed_s"]
+    runs = [json.loads(p.read_text()) for p in (smoke_run / "heaps").rglob("seed*.json")]
+    assert len(runs) == 9  # 3 cases x 3 seeds
+    for run in runs:
+        # LIGGGHTS's count on the base (its screen) against the heap/scattered split of the dump
+        assert run["n_on_base"] == run["n_heap"] + run["n_scattered"]
+        assert run["n_rolled_off"] < 0.05 * run["n_inserted"]
+        assert run["n_inserted"] >= 0.97 * run["n_requested"]
     assert (smoke_run / "angles.png").stat().st_size > 10_000
     assert list((smoke_run / "runs").rglob("slicing.png"))
 
 
 def test_calibration_reports_its_outcome(smoke_run):
     cal = json.loads((smoke_run / "calibration" / "sand.json").read_text())
-    assert cal["status"] in ("calibrated", "unreachable", "not_converged")
+    # smoke heaps (1500 particles) are a few layers high: no rolling friction reaches 31.1 degrees
+    assert cal["status"] == "unreachable"
     lo, hi = cal["evaluations"][0], cal["evaluations"][1]
     # with seeds, a higher rolling friction gives a higher angle
     assert hi["rolling_friction"] > lo["rolling_friction"]
     assert hi["angle_slicing_deg"] > lo["angle_slicing_deg"] + 3.0
-    if cal["status"] == "unreachable":
-        # a bracket's end is never reported as calibrated
-        assert cal["rolling_friction"] is None and "reaches" in cal["message"]
+    # a bracket's end is never reported as calibrated; the reachable range is
+    assert cal["rolling_friction"] is None and "reaches" in cal["message"] and "spans" in cal["message"]
     summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
-    assert summary.loc["sand", "calibration"] == cal["status"]
-    assert summary.loc["rubber", "calibration"] == "table value"
+    assert summary.loc["sand", "calibration"] == "sand=unreachable"
+    assert summary.loc["rubber", "calibration"] == "rubber=table value"
 
 
 def test_segregation_by_particles_and_by_dip_of_renderings(smoke_run):

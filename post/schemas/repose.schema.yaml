@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/repose.yaml
 type: object
 additionalProperties: false
-required: [funnel, heap, calibration, cases]
+required: [funnel, heap, calibration, analysis, cases]
 $defs:
   positive: {type: number, exclusiveMinimum: 0}
   stage:
@@ -46,8 +46,8 @@ properties:
         additionalProperties: false
         required: [model, rolling]
         properties:
-          model: {enum: [hertz, hooke]}
-          rolling: {enum: [epsd2, cdt, off]}
+          model: {const: hertz, description: "hooke needs a characteristic velocity, not defined for heaps"}
+          rolling: {enum: [epsd2, cdt, "off"]}
           cohesion: {enum: [sjkr, sjkr2]}
       restitution_mapping: {enum: [paper, calibrated]}
       timestep:
@@ -64,6 +64,12 @@ properties:
       snapshot_interval: {$ref: "#/$defs/positive"}
       fill: {$ref: "#/$defs/stage"}
       discharge: {$ref: "#/$defs/stage"}
+  analysis:
+    type: object
+    additionalProperties: false
+    required: [disagreement_deg]
+    properties:
+      disagreement_deg: {$ref: "#/$defs/positive"}
   calibration:
     type: object
     additionalProperties: false

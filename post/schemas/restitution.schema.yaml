@@ -32,7 +32,7 @@ properties:
         required: [model, rolling]
         properties:
           model: {$ref: "#/$defs/contact_model"}
-          rolling: {enum: [epsd2, cdt, off]}
+          rolling: {enum: [epsd2, cdt, "off"]}
   calibration:
     type: object
     additionalProperties: false
@@ -87,4 +87,3 @@ properties:
             youngs_modulus: {$ref: "#/$defs/positive"}
             shear_modulus: {$ref: "#/$defs/positive"}
             poisson_ratio: {type: number, minimum: 0, maximum: 0.5}
-            restitution: {type: number, exclusiveMinimum: 0.05, maximum: 1, description: a single input e instead of the zeta range}
