@@ -30,7 +30,7 @@ import pyvista as pv
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from post import heap, tables  # noqa: E402
+from post import config, heap  # noqa: E402
 
 
 def snapshots(workdir: Path) -> list[tuple[int, Path]]:
@@ -61,8 +61,8 @@ def main() -> int:
     parser.add_argument("--particles", type=int, default=1500)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    rep = tables.load_yaml(ROOT / "decks/repose.yaml")
-    mats = tables.load_yaml(ROOT / "decks/materials.yaml")
+    loaded = config.load_tables(ROOT, "smoke")
+    rep, mats = loaded["repose"], loaded["materials"]
     case = next(c for c in rep["cases"] if c["id"] == args.case)
     calibration = ROOT / "results/restitution/calibration.csv"
     if calibration.exists():

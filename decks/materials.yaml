@@ -2,6 +2,8 @@
 # Paper Table 1 where it gives a value; the rest is a documented choice (README, "Deck translation").
 # Units: SI (kg/m3, Pa). Restitution is not listed: it comes from the restitution study's
 # mapping (decks/restitution.yaml, results/restitution/calibration.csv).
+gravity: 9.81               # m/s2, for every study
+
 materials:
   sand:
     density: 2600            # Table 1

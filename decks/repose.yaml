@@ -16,7 +16,6 @@ funnel:
 
 heap:
   particle_diameters: [1.54e-3, 1.655e-3, 1.77e-3, 1.885e-3, 2.0e-3]   # m, equal numbers per size
-  gravity: 9.81
   contact: {model: hertz, rolling: epsd2}
   restitution_mapping: calibrated     # paper | calibrated (results/restitution/calibration.csv)
   timestep:

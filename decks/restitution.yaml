@@ -4,7 +4,6 @@
 drop_test:
   bead_radius: 5.0e-3        # m
   drop_height: 0.340         # m, H
-  gravity: 9.81              # m/s2
   timestep:                  # the time step is derived from the materials, never set by hand:
     rayleigh_fraction: 0.1   #   at most this fraction of the bead's Rayleigh time
     contact_fraction: 0.005  #   and of the Hertz impact duration (200 steps resolve an impact)

@@ -68,6 +68,9 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     _check_restitution(root / TABLES["restitution"][0], tables["restitution"], tables["materials"],
                        tables["measured_restitution"])
     _check_repose(root / TABLES["repose"][0], tables["repose"], tables["materials"], tables["measured_repose"])
+    # gravity is defined once (decks/materials.yaml) and handed to every study's procedure
+    for block in (tables["restitution"]["drop_test"], tables["repose"]["heap"]):
+        block["gravity"] = tables["materials"]["gravity"]
     _check_drop_matches_measurement(root / TABLES["restitution"][0], tables["restitution"], tables["measured_restitution"])
     _check_heap_inputs(root / TABLES["repose"][0], tables)
     seg_path, seg = root / TABLES["segregation"][0], tables["segregation"]

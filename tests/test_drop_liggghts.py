@@ -1,21 +1,21 @@
 """Bead drops with the real LIGGGHTS binary (one bead, about a second each)."""
 
+from pathlib import Path
+
 import pytest
 
-from post import liggghts, restitution
+from post import config, liggghts, restitution
 
 pytestmark = pytest.mark.liggghts
 
-DROP = {
-    "bead_radius": 5.0e-3, "drop_height": 0.340, "gravity": 9.81,
-    "timestep": {"rayleigh_fraction": 0.1, "contact_fraction": 0.005}, "rayleigh_limit": 0.2,
-    "samples_per_contact": 20, "chunk_time": 0.01, "max_time": 2.0,
-}
+ROOT = Path(__file__).resolve().parent.parent
+TABLES = config.load_tables(ROOT, "smoke")
+DROP = TABLES["restitution"]["drop_test"]          # the study's own drop procedure
 HERTZ = {"model": "hertz", "rolling": "epsd2"}
 # Stiff enough that gravity during the short contact is negligible: the height ratio is e^2.
 STIFF = {"density": 2600.0, "youngs_modulus": 1.0e9, "poisson_ratio": 0.3, "sliding_friction": 0.3, "rolling_friction": 0.0}
-SAND = {"density": 2600.0, "youngs_modulus": 1.0e7, "poisson_ratio": 0.3, "sliding_friction": 0.31, "rolling_friction": 0.7}
-WALL = {"youngs_modulus": 1.0e6, "poisson_ratio": 0.3, "sliding_friction": 0.405}
+SAND = TABLES["materials"]["materials"]["sand"]
+WALL = TABLES["materials"]["materials"]["wall"]
 
 
 @pytest.mark.parametrize("e", [0.3, 0.5, 0.7, 0.9])

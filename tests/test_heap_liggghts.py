@@ -9,7 +9,7 @@ import json
 
 import pytest
 
-from post import heap, liggghts, repose, tables
+from post import config, heap, liggghts, repose
 
 pytestmark = pytest.mark.liggghts
 
@@ -19,7 +19,8 @@ RESTITUTION = {"sand": 0.70, "rubber": 0.29}
 
 @pytest.fixture(scope="module")
 def tables_(root):
-    return tables.load_yaml(root / "decks" / "repose.yaml"), tables.load_yaml(root / "decks" / "materials.yaml")
+    loaded = config.load_tables(root, "smoke")
+    return loaded["repose"], loaded["materials"]
 
 
 @pytest.fixture(scope="module")

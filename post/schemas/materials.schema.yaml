@@ -2,11 +2,12 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/materials.yaml
 type: object
 additionalProperties: false
-required: [materials, pair_rules, pairs]
+required: [gravity, materials, pair_rules, pairs]
 $defs:
   fraction: {type: number, minimum: 0}
   rule: {enum: [mean, geometric_mean, min, max]}
 properties:
+  gravity: {type: number, exclusiveMinimum: 0, description: m/s2}
   materials:
     type: object
     minProperties: 1

@@ -36,11 +36,10 @@ properties:
   heap:
     type: object
     additionalProperties: false
-    required: [particle_diameters, gravity, contact, restitution_mapping, timestep, insertion_clearance,
+    required: [particle_diameters, contact, restitution_mapping, timestep, insertion_clearance,
                min_insert_fraction, base_radius, chunk_time, snapshot_interval, fill, discharge]
     properties:
       particle_diameters: {type: array, minItems: 1, items: {$ref: "#/$defs/positive"}}
-      gravity: {$ref: "#/$defs/positive"}
       contact:
         type: object
         additionalProperties: false

@@ -10,11 +10,10 @@ properties:
   drop_test:
     type: object
     additionalProperties: false
-    required: [bead_radius, drop_height, gravity, timestep, rayleigh_limit, samples_per_contact, chunk_time, max_time, contact]
+    required: [bead_radius, drop_height, timestep, rayleigh_limit, samples_per_contact, chunk_time, max_time, contact]
     properties:
       bead_radius: {$ref: "#/$defs/positive", description: m}
       drop_height: {$ref: "#/$defs/positive", description: m, bead centre above the base}
-      gravity: {$ref: "#/$defs/positive"}
       timestep:
         type: object
         additionalProperties: false
