@@ -107,7 +107,27 @@ def main() -> int:
     inside = json.loads(out.read_text())["wall_time_s"]
     print(f"workflow step: {total:.1f} s in all, LIGGGHTS {inside:.1f} s: "
           f"{100 * (total - inside) / total:.1f} % outside LIGGGHTS (rendering, angle measurement, Python start-up; target < 5 %)")
+    overhead_of_finished_jobs()
     return 0
+
+
+def overhead_of_finished_jobs() -> None:
+    """Snakemake's benchmark of each finished heap job against LIGGGHTS's own wall time."""
+    import pandas as pd
+
+    rows = []
+    for bench in sorted((ROOT / "results/benchmarks/repose").glob("*/seed*.tsv")):
+        heap_json = ROOT / "results/repose/heaps" / bench.parent.name / f"{bench.stem}.json"
+        if not heap_json.exists():
+            continue
+        job_s = float(pd.read_csv(bench, sep="\t")["s"].iloc[0])
+        inside = json.loads(heap_json.read_text())["wall_time_s"]
+        if inside < job_s:  # jobs that reused a finished heap ran no LIGGGHTS
+            rows.append((bench.parent.name, bench.stem, job_s, inside, 100 * (job_s - inside) / job_s))
+    if rows:
+        print("finished default-scale heap jobs (results/benchmarks/repose): job wall time, LIGGGHTS wall time, outside")
+        for case, seed, job_s, inside, pct in rows:
+            print(f"  {case:8s} {seed:6s} {job_s:7.1f} s {inside:7.1f} s {pct:5.1f} %")
 
 
 if __name__ == "__main__":

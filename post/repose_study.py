@@ -81,11 +81,11 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
 def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path) -> dict:
     """Rolling friction of a one-material case whose mean slicing angle matches the measured angle.
 
-    Each evaluation is the mean over the scale's seeds. Regula falsi (Illinois) on the bracket
-    ``rolling_friction_range``; it stops when the mean angle is within ``angle_tolerance_deg``
-    of the target or after ``max_evaluations``. When the angles at the bracket's ends do not
-    enclose the target, the result says so (status ``unreachable``, with the reachable range)
-    and reports no calibrated value.
+    Each evaluation is the mean over the scale's seeds. A scan of ``rolling_friction_range``'s
+    ends and the table's value finds a bracketing pair; regula falsi (Illinois) then stops when
+    the mean angle is within ``angle_tolerance_deg`` of the target or after ``max_evaluations``.
+    When no scanned pair encloses the target, the result says so (status ``unreachable``, with
+    the reachable range) and reports no calibrated value.
     """
     rep, cal = tables["repose"], tables["repose"]["calibration"]
     case = next(c for c in rep["cases"] if c["id"] == case_id)
@@ -103,17 +103,26 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
               f"(target {target})", file=sys.stderr)
         return mean - target
 
+    # A first scan: the range's ends and the table's value. Rolling resistance saturates, so the
+    # angle need not grow monotonically up to the range's end: look for a bracketing pair.
     lo, hi = cal["rolling_friction_range"]
-    f_lo, f_hi = angle(lo), angle(hi)
+    table_value = tables["materials"]["materials"][material]["rolling_friction"]
+    scan = sorted({lo, hi, table_value} if lo < table_value < hi else {lo, hi})
+    values = [angle(x) for x in scan]
     result = {"case": case_id, "material": material, "measured_deg": target, "range": [lo, hi]}
-    if f_lo * f_hi > 0:
-        reach = sorted([f_lo + target, f_hi + target])
+    pairs = [(scan[i], values[i], scan[i + 1], values[i + 1]) for i in range(len(scan) - 1)
+             if values[i] * values[i + 1] <= 0]
+    best = min(zip(scan, values), key=lambda p: abs(p[1]))
+    if abs(best[1]) <= cal["angle_tolerance_deg"]:
+        pairs = []  # the scan already hit the target
+    elif not pairs:
+        reach = [min(values) + target, max(values) + target]
         result.update(status="unreachable", rolling_friction=None,
                       message=f"no rolling friction in [{lo}, {hi}] reaches {target} deg: the slicing angle "
                               f"spans {reach[0]:.1f}-{reach[1]:.1f} deg at this scale")
-    else:
+    if pairs:
+        lo, f_lo, hi, f_hi = pairs[0]
         side = 0
-        best = min(((lo, f_lo), (hi, f_hi)), key=lambda p: abs(p[1]))
         while abs(best[1]) > cal["angle_tolerance_deg"] and len(evaluations) < cal["max_evaluations"]:
             x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
             f_x = angle(x)
@@ -126,6 +135,7 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
                 f_lo = f_lo / 2 if side == -1 else f_lo  # Illinois: halve the retained end
                 side = -1
             hi, f_hi = x, f_x
+    if "status" not in result:
         converged = abs(best[1]) <= cal["angle_tolerance_deg"]
         result.update(status="calibrated" if converged else "not_converged", rolling_friction=best[0],
                       angle_slicing_deg=best[1] + target,

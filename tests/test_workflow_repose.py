@@ -61,7 +61,7 @@ def test_calibration_reports_its_outcome(smoke_run):
     cal = json.loads((smoke_run / "calibration" / "sand.json").read_text())
     # smoke heaps (1500 particles) are a few layers high: no rolling friction reaches 31.1 degrees
     assert cal["status"] == "unreachable"
-    lo, hi = cal["evaluations"][0], cal["evaluations"][1]
+    lo, hi = cal["evaluations"][0], cal["evaluations"][-1]  # the scan's first and last rolling friction
     # with seeds, a higher rolling friction gives a higher angle
     assert hi["rolling_friction"] > lo["rolling_friction"]
     assert hi["angle_slicing_deg"] > lo["angle_slicing_deg"] + 3.0
