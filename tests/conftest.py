@@ -8,9 +8,21 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: What a copy of the workflow needs (the package itself is installed from the project).
+PROJECT_PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     return ROOT
+
+
+def copy_project(dest: Path) -> Path:
+    """Copy the workflow's files into ``dest`` (for tests that edit tables or run Snakemake)."""
+    for part in PROJECT_PARTS:
+        source = ROOT / part
+        (shutil.copytree if source.is_dir() else shutil.copy)(source, dest / part)
+    return dest
 
 
 def pytest_collection_modifyitems(config, items):

@@ -3,17 +3,15 @@
 Each case edits one table of a copy of the project and runs the real ``snakemake -n``.
 """
 
-import shutil
 import subprocess
 import sys
 
 import pytest
 
 from post import config, tables
+from tests.conftest import copy_project
 
 pytestmark = pytest.mark.workflow
-
-PROJECT_PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
 
 # (table, text to replace, replacement, words the message must contain)
 BAD_TABLES = {
@@ -58,11 +56,8 @@ BAD_TABLES = {
 
 
 @pytest.fixture()
-def project_copy(tmp_path, root):
-    for part in PROJECT_PARTS:
-        source = root / part
-        (shutil.copytree if source.is_dir() else shutil.copy)(source, tmp_path / part)
-    return tmp_path
+def project_copy(tmp_path):
+    return copy_project(tmp_path)
 
 
 def test_the_shipped_tables_are_valid(root):

@@ -6,7 +6,6 @@ every case over every seed, both methods, intervals, and the outputs a user open
 """
 
 import json
-import shutil
 import subprocess
 import sys
 
@@ -14,17 +13,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from tests.conftest import copy_project
+
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
-
-PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
-
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, root):
     work = tmp_path_factory.mktemp("repose")
-    for part in PARTS:
-        source = root / part
-        (shutil.copytree if source.is_dir() else shutil.copy)(source, work / part)
+    copy_project(work)
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/repose/summary.csv",
          "results/smoke/segregation/summary.csv", "--config", "scale=smoke"],

@@ -1,6 +1,5 @@
 """The restitution study end to end: a real Snakemake run of the smoke scale with real LIGGGHTS."""
 
-import shutil
 import subprocess
 import sys
 
@@ -8,17 +7,14 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from tests.conftest import copy_project
+
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
-
-PARTS = ["Snakefile", "rules", "decks", "templates", "profiles"]
-
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, root):
     work = tmp_path_factory.mktemp("restitution")
-    for part in PARTS:
-        source = root / part
-        (shutil.copytree if source.is_dir() else shutil.copy)(source, work / part)
+    copy_project(work)
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2",
          "results/smoke/restitution/calibration.csv", "results/smoke/restitution/alpha_vs_zeta.csv",
