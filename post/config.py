@@ -24,6 +24,7 @@ TABLES = {
     "measured_repose": ("decks/measured/repose.yaml", "measured_repose"),
     "segregation": ("decks/segregation.yaml", "segregation"),
     "measured_segregation": ("decks/measured/segregation.yaml", "measured_segregation"),
+    "parametric": ("decks/parametric.yaml", "parametric"),
 }
 
 
@@ -77,6 +78,7 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     require_known(seg_path, seg["case"], "case", seg["case"], [c["id"] for c in tables["repose"]["cases"]])
     seg_case = next(c for c in tables["repose"]["cases"] if c["id"] == seg["case"])
     require_known(seg_path, seg["case"], "sand_material", seg["sand_material"], seg_case["composition"])
+    case_ids(root / TABLES["parametric"][0], tables["parametric"]["table3"])
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])

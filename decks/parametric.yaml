@@ -1,0 +1,25 @@
+# Parametric study (paper section "Parametric Study", Table 3, Figures 15-16): mixtures of two
+# ingredients A and B in equal volume and equal sizes, one property differing per case. Heaps use
+# the repose study's funnel and procedure (decks/repose.yaml) and the wall of decks/materials.yaml.
+
+# What Table 3 holds fixed; every ingredient starts from it.
+ingredient:
+  density: 1300              # kg/m3
+  damping_ratio: 0.2         # zeta; LIGGGHTS's input restitution is e(zeta) of Eq. (1), its own relation
+  youngs_modulus: 1.0e8      # Pa (Table 3: 1e5 kPa)
+  poisson_ratio: 0.3         # not in the paper
+  rolling_friction: 0.6
+  sliding_friction: 0.3
+
+# Table 3: what differs from the ingredient above.
+table3:
+  - {id: case1, A: {density: 2600}, B: {}}
+  - {id: case2, A: {}, B: {damping_ratio: 0.4}}
+  - {id: case3, A: {youngs_modulus: 1.0e10}, B: {}}     # 1e7 kPa: hard_particles, a 10x smaller time step
+  - {id: case4, A: {rolling_friction: 0.3}, B: {}}
+  - {id: case5, A: {}, B: {sliding_friction: 0.6}}
+
+# Figure 16: density ratio rho_A / rho_B against the sliding friction of both ingredients.
+density_friction:
+  density_ratios: [1, 2, 3, 4, 5]
+  sliding_frictions: [0.3, 0.4, 0.5]
