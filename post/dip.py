@@ -47,6 +47,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from post.segregation import segregation_coefficient  # Eq. (5), defined once
+
 __all__ = [
     "PAPER",
     "PAPER_THRESHOLD",
@@ -388,16 +390,6 @@ def region_map(shape, center, radius) -> np.ndarray:
             if a < b:
                 zone[y, a:b] = val
     return zone
-
-
-def segregation_coefficient(w_inner: float, w_outer: float) -> float:
-    """Eq. (5): ``Cs = (W_I - W_O) / (W_I + W_O)``, dimensionless in [-1, 1].
-
-    W_I, W_O: sand fractions of the central circle and the peripheral ring
-    (fractions or percent, the ratio is the same).  Returns NaN when both are 0.
-    """
-    s = float(w_inner) + float(w_outer)
-    return float("nan") if s == 0 else (float(w_inner) - float(w_outer)) / s
 
 
 def ring_fractions(sand, heap, center, radius) -> dict:

@@ -14,7 +14,7 @@ finds by root-finding over simulated drops the input e whose simulated rebound m
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Mapping
 
@@ -36,10 +36,6 @@ __all__ = [
     "calibrate_restitution",
     "damping_consistency",
 ]
-
-#: LIGGGHTS accepts coefficientRestitution in (E_MIN, 1].
-E_MIN = 0.05
-
 
 def alpha_from_zeta(zeta):
     """Eq. (1): alpha = exp(-zeta pi / sqrt(1 - zeta^2)); zeta in [0, 1), array or scalar.
@@ -248,8 +244,3 @@ def damping_consistency(stated: Mapping[str, float], measured_alpha: Mapping[str
         rows.append({"material": m, "stated_zeta": z, "zeta_from_rebound": derived[m],
                      "tolerance": tol, "consistent": ok, "message": msg})
     return rows
-
-
-def as_row(result: DropResult) -> dict:
-    """A `DropResult` as a flat dict (for CSV rows)."""
-    return asdict(result)

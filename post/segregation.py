@@ -73,7 +73,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from post.repose import apex_height
+from post.repose import _check_particles, apex_height
 
 __all__ = [
     "DEFAULT_CUT_FRACTION",
@@ -101,18 +101,7 @@ _PAIRS_PER_CHUNK = 1 << 21  # (particle, cell) candidates per vectorised block
 
 
 def _check(positions, radii, is_sand=None):
-    p = np.asarray(positions, dtype=np.float64)
-    r = np.asarray(radii, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"positions: expected shape (N, 3), got {p.shape}")
-    if r.shape != (len(p),):
-        raise ValueError(f"radii: expected shape ({len(p)},), got {r.shape}")
-    if len(r) == 0:
-        raise ValueError("no particles")
-    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(r))):
-        raise ValueError("positions and radii must be finite")
-    if np.any(r <= 0):
-        raise ValueError("radii must be positive")
+    p, r = _check_particles(positions, radii)
     if is_sand is None:
         return p, r
     s = np.asarray(is_sand)
