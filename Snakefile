@@ -11,6 +11,7 @@ include: "rules/common.smk"
 include: "rules/restitution.smk"
 include: "rules/repose.smk"
 include: "rules/segregation.smk"
+include: "rules/parametric.smk"
 
 
 rule all:
@@ -18,4 +19,5 @@ rule all:
         restitution_outputs(),
         repose_outputs(),
         segregation_outputs(),
+        parametric_outputs(),
     default_target: True

@@ -78,11 +78,21 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     require_known(seg_path, seg["case"], "case", seg["case"], [c["id"] for c in tables["repose"]["cases"]])
     seg_case = next(c for c in tables["repose"]["cases"] if c["id"] == seg["case"])
     require_known(seg_path, seg["case"], "sand_material", seg["sand_material"], seg_case["composition"])
-    case_ids(root / TABLES["parametric"][0], tables["parametric"]["table3"])
+    _check_parametric(root / TABLES["parametric"][0], tables["parametric"])
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])
     return tables
+
+
+def _check_parametric(path: Path, table: dict) -> None:
+    case_ids(path, table["table3"])
+    ids = [c["id"] for c in table["table3"]]
+    check = table.get("stiffness_check")
+    if check:
+        require_known(path, "stiffness_check", "stiffness_check.case", check["case"], ids)
+    for case in table.get("paper", {}).get("Cs", {}):
+        require_known(path, case, "paper.Cs", case, ids)
 
 
 def _check_drop_matches_measurement(path: Path, table: dict, measured: dict) -> None:

@@ -18,10 +18,37 @@ def configs(tables):
 
 
 def test_twenty_configurations_nineteen_distinct(configs):
-    assert len(configs) == 5 + 15
+    studies = [c for c in configs.values() if c["study"] != "stiffness_check"]
+    assert len(studies) == 5 + 15
     # Table 3's case 1 (2600/1300, sliding 0.3) is the density-friction grid's ratio 2 at 0.3
     assert configs["case1"]["key"] == configs["rho2-fs0.3"]["key"]
-    assert len({c["key"] for c in configs.values()}) == 19
+    assert len({c["key"] for c in studies}) == 19
+
+
+def test_stiffness_scaling_keeps_the_ratio_and_shares_the_grid_scale(tables):
+    table = tables["parametric"]
+    scaled = {c["id"]: c for c in parametric.configurations(table, 1e-3)}
+    assert scaled["case3"]["A"]["youngs_modulus"] == 1e7 and scaled["case3"]["B"]["youngs_modulus"] == 1e5
+    # the check's factors plus the grid's own; the grid's one is the Table 3 case itself
+    check = [c for c in scaled.values() if c["study"] == "stiffness_check"]
+    factors = sorted(c["stiffness_scale"] for c in check)
+    assert factors == sorted(set(table["stiffness_check"]["stiffness_scales"]) | {1e-3})
+    same = next(c for c in check if c["stiffness_scale"] == 1e-3)
+    assert same["key"] == scaled[table["stiffness_check"]["case"]]["key"]
+    assert len({c["key"] for c in check}) == len(check)
+    # what is simulated: one entry per key, listing every id that shares it
+    keys = parametric.by_key(list(scaled.values()))
+    assert sorted(keys[scaled["case1"]["key"]]["ids"]) == ["case1", "case1-stiffness0.001", "rho2-fs0.3"]
+
+
+def test_equal_values_written_differently_are_one_configuration():
+    table = {"ingredient": {"density": 1300, "damping_ratio": 0.2, "youngs_modulus": 1e8, "poisson_ratio": 0.3,
+                            "rolling_friction": 0.6, "sliding_friction": 0.3},
+             "table3": [{"id": "equal", "A": {}, "B": {"density": 1300.0}}],
+             "density_friction": {"density_ratios": [1], "sliding_frictions": [0.3]}}
+    configs = parametric.configurations(table, 0.01)
+    assert configs[0]["key"] == configs[1]["key"]
+    assert parametric.differing_properties(configs[0]) == []
 
 
 def test_one_property_differs_per_table3_case(configs):

@@ -52,6 +52,13 @@ BAD_TABLES = {
                                           ["decks/repose.yaml", "case 'rubber'", "composition.rubbber"]),
     "unknown material in a pair": ("decks/materials.yaml", "pairs: []", "pairs:\n  - {between: [sand, rubbr], sliding_friction: 0.4}",
                                    ["decks/materials.yaml", "case 'sand-rubbr'", "between.1", "rubbr"]),
+    "unknown stiffness check case": ("decks/parametric.yaml", "  case: case1\n", "  case: case9\n",
+                                     ["decks/parametric.yaml", "stiffness_check.case", "case9"]),
+    "ingredient typo": ("decks/parametric.yaml", "{id: case2, A: {}, B: {damping_ratio: 0.4}}",
+                        "{id: case2, A: {}, B: {damping_ration: 0.4}}",
+                        ["decks/parametric.yaml", "case 'case2'", "damping_ration"]),
+    "parametric stiffness scale above 1": ("decks/scales/default.yaml", "stiffness_scale: 1.0e-3", "stiffness_scale: 2.0",
+                                           ["decks/scales/default.yaml", "parametric.stiffness_scale"]),
 }
 
 

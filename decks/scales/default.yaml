@@ -12,3 +12,8 @@ repose:
     seeds: 1
 segregation:
   seeds: 6            # mixture heaps truncated and measured (the first repose seeds are reused)
+parametric:
+  particles: 6000     # per heap, as the repose and segregation studies
+  seeds: 3            # replicate heaps per configuration
+  ranks: 1            # two heaps side by side on 2 cores
+  stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); tested by stiffness_check

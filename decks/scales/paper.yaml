@@ -12,3 +12,8 @@ repose:
     seeds: 1
 segregation:
   seeds: 6            # mixture heaps truncated and measured (the first repose seeds are reused)
+parametric:
+  particles: 12000    # per heap
+  seeds: 3
+  ranks: 2
+  stiffness_scale: 1.0      # the paper's moduli: 1e8 Pa, case 3's A 1e10 Pa (hard_particles)

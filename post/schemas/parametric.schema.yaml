@@ -37,3 +37,18 @@ properties:
     properties:
       density_ratios: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
       sliding_frictions: {type: array, minItems: 1, items: {type: number, minimum: 0}}
+  stiffness_check:
+    type: object
+    additionalProperties: false
+    required: [case, stiffness_scales]
+    properties:
+      case: {type: string, description: a Table 3 case id}
+      stiffness_scales: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
+  paper:
+    type: object
+    additionalProperties: false
+    properties:
+      Cs:
+        type: object
+        description: the paper's Cs (fraction) per Table 3 case id
+        additionalProperties: {type: number, minimum: -1, maximum: 1}

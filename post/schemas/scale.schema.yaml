@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/scales/<scale>.yaml
 type: object
 additionalProperties: false
-required: [scale, restitution, repose, segregation]
+required: [scale, restitution, repose, segregation, parametric]
 properties:
   scale: {type: string, pattern: "^[a-z0-9_-]+$"}
   restitution:
@@ -33,3 +33,12 @@ properties:
     required: [seeds]
     properties:
       seeds: {type: integer, minimum: 2, description: mixture heaps analysed (seeds 0..n-1; the first are shared with the repose study)}
+  parametric:
+    type: object
+    additionalProperties: false
+    required: [particles, seeds, ranks, stiffness_scale]
+    properties:
+      particles: {type: integer, minimum: 10}
+      seeds: {type: integer, minimum: 2, description: replicate heaps per configuration (a 95 % interval needs two)}
+      ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks per heap; 1 runs two heaps side by side on 2 cores}
+      stiffness_scale: {type: number, exclusiveMinimum: 0, maximum: 1, description: factor on every ingredient modulus (1 = the paper's)}

@@ -1,0 +1,70 @@
+# Parametric study: Table 3 and density ratio against sliding friction (decks/parametric.yaml,
+# templates/heap.in.j2, post/parametric.py, post/parametric_study.py).
+#
+# A heap is named by its configuration's key (a hash of both ingredients), not by a case id:
+# configurations that are identical (Table 3's case 1 and the grid's ratio 2 at friction 0.3) run
+# once, and editing one case creates new heaps for that case only.
+from post import parametric as _parametric
+
+PARAMETRIC_SCALE = TABLES["scale"]["parametric"]
+PARAMETRIC_CONFIGS = _parametric.configurations(TABLES["parametric"], PARAMETRIC_SCALE["stiffness_scale"])
+PARAMETRIC_KEYS = _parametric.by_key(PARAMETRIC_CONFIGS)
+PARAMETRIC_SEEDS = list(range(PARAMETRIC_SCALE["seeds"]))
+PARAMETRIC_RUNS = f"{OUT}/parametric/runs"
+PARAMETRIC_TABLES = ["table3", "density_friction", "stiffness_check", "claims", "heaps"]
+PARAMETRIC_FIGURES = {
+    "table3": "captions/parametric_table3.rst",
+    "density_friction": "captions/parametric_density_friction.rst",
+    "stiffness_check": "captions/parametric_stiffness_check.rst",
+    "heaps": "captions/parametric_heaps.rst",
+}
+
+
+def parametric_outputs():
+    return [f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES]
+
+
+rule parametric_heap:
+    """One configuration's heap (one seed) and Cs of ingredient A (Eq. 5)."""
+    output:
+        f"{OUT}/parametric/heaps/{{key}}/seed{{seed}}.json",
+    input:
+        "templates/heap.in.j2",
+        "templates/_contact.j2",
+    params:
+        # what the heap depends on: both ingredients, the wall, the funnel and procedure, the scale
+        ingredients=lambda w: {k: PARAMETRIC_KEYS[w.key][k] for k in ("A", "B")},
+        wall=TABLES["materials"]["materials"]["wall"],
+        pair_rules=TABLES["materials"]["pair_rules"],
+        heap=REPOSE["heap"],
+        funnel=REPOSE["funnel"],
+        cut_fraction=TABLES["segregation"]["cut_fraction"],
+        scale={k: PARAMETRIC_SCALE[k] for k in ("particles", "ranks")},
+    wildcard_constraints:
+        key="|".join(PARAMETRIC_KEYS),
+    threads: PARAMETRIC_SCALE["ranks"]
+    log:
+        f"{OUT}/logs/parametric/{{key}}/seed{{seed}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/parametric/{{key}}/seed{{seed}}.tsv"
+    shell:
+        "{PYTHON} -m post.parametric_study heap --root {BASEDIR} --scale {SCALE} --key {wildcards.key}"
+        " --seed {wildcards.seed} --runs {PARAMETRIC_RUNS} --out {output} > {log} 2>&1"
+
+
+rule parametric_summary:
+    """Cs per configuration (mean over seeds, 95 % interval), the paper's claims tested, Figures 15-16."""
+    output:
+        [f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES],
+        [report(f"{OUT}/parametric/{name}.png", caption=caption, category="Parametric")
+         for name, caption in PARAMETRIC_FIGURES.items()],
+    input:
+        expand(f"{OUT}/parametric/heaps/{{key}}/seed{{seed}}.json", key=sorted(PARAMETRIC_KEYS), seed=PARAMETRIC_SEEDS),
+    params:
+        table=study_params("parametric"),
+        stiffness_scale=PARAMETRIC_SCALE["stiffness_scale"],
+    log:
+        f"{OUT}/logs/parametric/summary.log",
+    shell:
+        "{PYTHON} -m post.parametric_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --outdir {OUT}/parametric > {log} 2>&1"
