@@ -91,3 +91,16 @@ def test_editing_one_case_reruns_only_that_case(smoke_run):
     assert len(heap_jobs) == 3, proc.stdout
     assert len({re.search(r"key=(\w+)", w).group(1) for w in heap_jobs} & finished) == 0
     assert [rule for rule, _ in jobs if rule != "parametric_heap"] == ["parametric_summary"]
+
+
+def test_an_unrelated_table_change_reruns_nothing(smoke_run):
+    table = smoke_run / "decks" / "segregation.yaml"
+    original = table.read_text()
+    assert "render_size: 1000" in original, "test setup"
+    table.write_text(original.replace("render_size: 1000", "render_size: 800"))
+    try:
+        proc = snakemake(smoke_run, "-n", "results/smoke/parametric/table3.csv", timeout=120)
+    finally:
+        table.write_text(original)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "Nothing to be done" in proc.stdout + proc.stderr, proc.stdout[-3000:]

@@ -13,7 +13,7 @@ repose:
 segregation:
   seeds: 3            # mixture heaps truncated and measured (the first repose seeds are reused)
 parametric:
-  particles: 1500     # per heap: a preview (the heaps barely have a slope at this size)
+  particles: 1000     # per heap: a preview of the plumbing (heaps 3-4 mm high show no segregation trend)
   seeds: 3
   ranks: 1            # two heaps side by side on 2 cores
   stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); see decks/parametric.yaml
