@@ -25,11 +25,10 @@ density_friction:
   sliding_frictions: [0.3, 0.4, 0.5]
 
 # The paper's argument ("Angle of Repose": stiffness has negligible impact, Chung 2006, Ai 2010)
-# tested: this case repeated with every ingredient modulus multiplied by each factor. The grids run
-# at the scale's parametric.stiffness_scale (decks/scales/), which is added to this list.
+# tested: this case repeated with every ingredient modulus multiplied by each factor of the scale's
+# parametric.stiffness_check (decks/scales/; the grids run at its parametric.stiffness_scale).
 stiffness_check:
   case: case1
-  stiffness_scales: [1.0e-3, 1.0e-2, 1.0e-1]
 
 # The paper's results for comparison (section "Parametric Study", Figure 15 text).
 paper:

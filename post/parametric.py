@@ -8,15 +8,16 @@ share one ``key``, so they are simulated once.
 
 Stiffness scaling: every ingredient's Young's modulus is multiplied by a factor (the scale's
 ``parametric.stiffness_scale``; 1 is the paper's moduli). The ratio between ingredients, and so
-Table 3's case 3, is kept. The ``stiffness_check`` of the table repeats one case at several
-factors: the paper's argument that scaling does not change the result, tested.
+Table 3's case 3, is kept. The ``stiffness_check`` of the table repeats one case at the scale's
+``parametric.stiffness_check`` factors: the paper's argument that scaling does not change the
+result, tested.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from typing import Mapping
+from typing import Mapping, Sequence
 
 from post import heap, restitution
 
@@ -38,8 +39,11 @@ def _keyed(config: dict) -> dict:
     return config
 
 
-def configurations(table: Mapping, stiffness_scale: float = 1.0) -> list[dict]:
+def configurations(table: Mapping, stiffness_scale: float = 1.0, check_scales: Sequence[float] = ()) -> list[dict]:
     """All configurations of ``decks/parametric.yaml`` at one stiffness scale.
+
+    ``check_scales``: the factors at which the table's ``stiffness_check`` case is repeated (the
+    scale's ``parametric.stiffness_check``); ``stiffness_scale`` is always among them.
 
     Returns dicts with ``id``, ``study`` (``table3``, ``density_friction`` or
     ``stiffness_check``), ``A`` and ``B`` (ingredient properties, moduli in Pa after
@@ -61,9 +65,9 @@ def configurations(table: Mapping, stiffness_scale: float = 1.0) -> list[dict]:
                                          stiffness_scale),
                         "B": _ingredient(base, {"sliding_friction": friction}, stiffness_scale)})
     check = table.get("stiffness_check")
-    if check:
+    if check and check_scales:
         case = next(c for c in table["table3"] if c["id"] == check["case"])
-        for factor in sorted(set(check["stiffness_scales"]) | {stiffness_scale}):
+        for factor in sorted(set(check_scales) | {stiffness_scale}):
             out.append({"id": f"{case['id']}-stiffness{factor:g}", "study": "stiffness_check",
                         "case": case["id"], "stiffness_scale": factor,
                         "A": _ingredient(base, case["A"], factor), "B": _ingredient(base, case["B"], factor)})

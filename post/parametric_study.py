@@ -33,7 +33,8 @@ ESTIMATORS = {"Cs": "volume", "Cs_plan_view": "plan_view"}
 
 def study_configurations(tables: dict) -> list[dict]:
     """The configurations of ``decks/parametric.yaml`` at the scale's stiffness scale."""
-    return parametric.configurations(tables["parametric"], tables["scale"]["parametric"]["stiffness_scale"])
+    scale = tables["scale"]["parametric"]
+    return parametric.configurations(tables["parametric"], scale["stiffness_scale"], scale["stiffness_check"])
 
 
 def run_heap(tables: dict, key: str, seed: int, runs_root: Path) -> dict:

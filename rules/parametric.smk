@@ -7,7 +7,8 @@
 from post import parametric as _parametric
 
 PARAMETRIC_SCALE = TABLES["scale"]["parametric"]
-PARAMETRIC_CONFIGS = _parametric.configurations(TABLES["parametric"], PARAMETRIC_SCALE["stiffness_scale"])
+PARAMETRIC_CONFIGS = _parametric.configurations(TABLES["parametric"], PARAMETRIC_SCALE["stiffness_scale"],
+                                                PARAMETRIC_SCALE["stiffness_check"])
 PARAMETRIC_KEYS = _parametric.by_key(PARAMETRIC_CONFIGS)
 PARAMETRIC_SEEDS = list(range(PARAMETRIC_SCALE["seeds"]))
 PARAMETRIC_RUNS = f"{OUT}/parametric/runs"
@@ -62,7 +63,7 @@ rule parametric_summary:
         expand(f"{OUT}/parametric/heaps/{{key}}/seed{{seed}}.json", key=sorted(PARAMETRIC_KEYS), seed=PARAMETRIC_SEEDS),
     params:
         table=study_params("parametric"),
-        stiffness_scale=PARAMETRIC_SCALE["stiffness_scale"],
+        scale={k: PARAMETRIC_SCALE[k] for k in ("stiffness_scale", "stiffness_check")},
     log:
         f"{OUT}/logs/parametric/summary.log",
     shell:

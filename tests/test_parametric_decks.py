@@ -27,12 +27,13 @@ def test_twenty_configurations_nineteen_distinct(configs):
 
 def test_stiffness_scaling_keeps_the_ratio_and_shares_the_grid_scale(tables):
     table = tables["parametric"]
-    scaled = {c["id"]: c for c in parametric.configurations(table, 1e-3)}
+    check_scales = [1e-2, 1e-1]
+    scaled = {c["id"]: c for c in parametric.configurations(table, 1e-3, check_scales)}
     assert scaled["case3"]["A"]["youngs_modulus"] == 1e7 and scaled["case3"]["B"]["youngs_modulus"] == 1e5
     # the check's factors plus the grid's own; the grid's one is the Table 3 case itself
     check = [c for c in scaled.values() if c["study"] == "stiffness_check"]
     factors = sorted(c["stiffness_scale"] for c in check)
-    assert factors == sorted(set(table["stiffness_check"]["stiffness_scales"]) | {1e-3})
+    assert factors == [1e-3, 1e-2, 1e-1]
     same = next(c for c in check if c["stiffness_scale"] == 1e-3)
     assert same["key"] == scaled[table["stiffness_check"]["case"]]["key"]
     assert len({c["key"] for c in check}) == len(check)

@@ -31,7 +31,7 @@ TABLE = {
                    "rolling_friction": 0.6, "sliding_friction": 0.3},
     "table3": [{"id": "case1", "A": {"density": 2600}, "B": {}}, {"id": "case2", "A": {}, "B": {"damping_ratio": 0.4}}],
     "density_friction": {"density_ratios": [1, 2, 3, 4, 5], "sliding_frictions": [0.3, 0.5]},
-    "stiffness_check": {"case": "case1", "stiffness_scales": [1e-3, 1e-2]},
+    "stiffness_check": {"case": "case1"},
     "paper": {"Cs": {"case1": 0.1797}},
 }
 
@@ -49,7 +49,7 @@ def synthetic_heaps(configs, cs_of, seeds=4, noise=0.02, rng_seed=0):
 
 
 def verdicts(cs_of, rng_seed=0):
-    configs = parametric.configurations(TABLE, 1e-3)
+    configs = parametric.configurations(TABLE, 1e-3, [1e-2])
     heaps = synthetic_heaps(configs, cs_of, rng_seed=rng_seed)
     table = parametric_study.per_configuration(configs, heaps)
     claims = parametric_study.claims(table, heaps, configs, TABLE["paper"])

@@ -75,15 +75,23 @@ def test_equal_ingredients_give_a_cs_consistent_with_zero(smoke_run):
     assert abs(equal["Cs_mean"]) <= equal["Cs_ci95"], equal.to_dict()
 
 
-def test_editing_one_case_reruns_only_that_case(smoke_run):
-    table = smoke_run / "decks" / "parametric.yaml"
-    original = table.read_text()
-    table.write_text(original.replace("{id: dense, A: {density: 2600}", "{id: dense, A: {density: 3900}"))
+def dry_run_after_edit(work, table, old, new):
+    """The dry run of the parametric study with ``old`` replaced by ``new`` in ``table`` (restored after)."""
+    path = work / table
+    original = path.read_text()
+    assert old in original, f"test setup: {old!r} not in {table}"
+    path.write_text(original.replace(old, new, 1))
     try:
-        proc = snakemake(smoke_run, "-n", "results/smoke/parametric/table3.csv", timeout=120)
+        proc = snakemake(work, "-n", "results/smoke/parametric/table3.csv", timeout=120)
     finally:
-        table.write_text(original)
+        path.write_text(original)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return proc
+
+
+def test_editing_one_case_reruns_only_that_case(smoke_run):
+    proc = dry_run_after_edit(smoke_run, "decks/parametric.yaml", "{id: dense, A: {density: 2600}",
+                              "{id: dense, A: {density: 3900}")
     blocks = re.split(r"^(?:local)?rule ", proc.stdout, flags=re.M)[1:]
     jobs = [(b.split(":", 1)[0], (re.search(r"wildcards: ([^\n]*)", b) or [None, ""])[1]) for b in blocks]
     heap_jobs = [w for rule, w in jobs if rule == "parametric_heap"]
@@ -94,13 +102,5 @@ def test_editing_one_case_reruns_only_that_case(smoke_run):
 
 
 def test_an_unrelated_table_change_reruns_nothing(smoke_run):
-    table = smoke_run / "decks" / "segregation.yaml"
-    original = table.read_text()
-    assert "render_size: 1000" in original, "test setup"
-    table.write_text(original.replace("render_size: 1000", "render_size: 800"))
-    try:
-        proc = snakemake(smoke_run, "-n", "results/smoke/parametric/table3.csv", timeout=120)
-    finally:
-        table.write_text(original)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    proc = dry_run_after_edit(smoke_run, "decks/segregation.yaml", "render_size: 1000", "render_size: 800")
     assert "Nothing to be done" in proc.stdout + proc.stderr, proc.stdout[-3000:]

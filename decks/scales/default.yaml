@@ -17,3 +17,4 @@ parametric:
   seeds: 3            # replicate heaps per configuration
   ranks: 1            # two heaps side by side on 2 cores
   stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); tested by stiffness_check
+  stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1, 1.0]   # up to the paper's own moduli (x1: 20 min per heap)

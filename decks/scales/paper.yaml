@@ -17,3 +17,4 @@ parametric:
   seeds: 3
   ranks: 2
   stiffness_scale: 1.0      # the paper's moduli: 1e8 Pa, case 3's A 1e10 Pa (hard_particles)
+  stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1, 1.0]

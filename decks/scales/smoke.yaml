@@ -17,3 +17,4 @@ parametric:
   seeds: 3
   ranks: 1            # two heaps side by side on 2 cores
   stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); see decks/parametric.yaml
+  stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1]   # the stiffness-check case at these factors

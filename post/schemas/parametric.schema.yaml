@@ -40,10 +40,9 @@ properties:
   stiffness_check:
     type: object
     additionalProperties: false
-    required: [case, stiffness_scales]
+    required: [case]
     properties:
       case: {type: string, description: a Table 3 case id}
-      stiffness_scales: {type: array, minItems: 1, items: {type: number, exclusiveMinimum: 0}}
   paper:
     type: object
     additionalProperties: false

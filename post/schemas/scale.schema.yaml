@@ -36,9 +36,13 @@ properties:
   parametric:
     type: object
     additionalProperties: false
-    required: [particles, seeds, ranks, stiffness_scale]
+    required: [particles, seeds, ranks, stiffness_scale, stiffness_check]
     properties:
       particles: {type: integer, minimum: 10}
       seeds: {type: integer, minimum: 2, description: replicate heaps per configuration (a 95 % interval needs two)}
       ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks per heap; 1 runs two heaps side by side on 2 cores}
       stiffness_scale: {type: number, exclusiveMinimum: 0, maximum: 1, description: factor on every ingredient modulus (1 = the paper's)}
+      stiffness_check:
+        type: array
+        description: factors at which decks/parametric.yaml's stiffness_check case is repeated (empty = no check)
+        items: {type: number, exclusiveMinimum: 0, maximum: 1}
