@@ -12,6 +12,7 @@ include: "rules/restitution.smk"
 include: "rules/repose.smk"
 include: "rules/segregation.smk"
 include: "rules/parametric.smk"
+include: "rules/equivalence.smk"
 
 
 rule all:
@@ -20,4 +21,5 @@ rule all:
         repose_outputs(),
         segregation_outputs(),
         parametric_outputs(),
+        equivalence_outputs(),
     default_target: True

@@ -18,9 +18,14 @@ heap:
   particle_diameters: [1.54e-3, 1.655e-3, 1.77e-3, 1.885e-3, 2.0e-3]   # m, equal numbers per size
   contact: {model: hertz, rolling: epsd2}
   restitution_mapping: calibrated     # paper | calibrated (results/restitution/calibration.csv)
+  # Cost shortcuts, each accepted by the paired equivalence study (decks/equivalence.yaml, whose
+  # reference undoes them; results/equivalence/heap_shortcuts.csv):
   timestep:
-    rayleigh_fraction: 0.15           # of the smallest particle's Rayleigh time
-    rayleigh_limit: 0.2
+    rayleigh_fraction: 0.2            # of the smallest particle's Rayleigh time (was 0.15)
+    rayleigh_limit: 0.25              # a larger fraction fails the run
+    hertz_limit: 0.125                # of the Hertz collision time at the fastest particle: at least 8 steps per collision
+  youngs_modulus_cap: 1.0e6           # Pa: heap particles stiffer than this are simulated at it (sand 1e7 -> 1e6: 3.2x larger step); null: none
+  neighbor_bins: cutoff               # cutoff | half_cutoff (LIGGGHTS's default): bin size of the neighbour search
   insertion_clearance: 1.0e-3         # m, insertion region inside the funnel walls
   min_insert_fraction: 0.97           # fewer inserted particles than this fraction fails the run
   base_radius: 0.15                   # m, the glass base disc; particles rolling off it are removed and counted

@@ -25,6 +25,7 @@ TABLES = {
     "segregation": ("decks/segregation.yaml", "segregation"),
     "measured_segregation": ("decks/measured/segregation.yaml", "measured_segregation"),
     "parametric": ("decks/parametric.yaml", "parametric"),
+    "equivalence": ("decks/equivalence.yaml", "equivalence"),
 }
 
 
@@ -79,6 +80,9 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     seg_case = next(c for c in tables["repose"]["cases"] if c["id"] == seg["case"])
     require_known(seg_path, seg["case"], "sand_material", seg["sand_material"], seg_case["composition"])
     _check_parametric(root / TABLES["parametric"][0], tables["parametric"])
+    eq_path = root / TABLES["equivalence"][0]
+    for i, case in enumerate(tables["equivalence"]["cases"]):
+        require_known(eq_path, case, f"cases.{i}", case, [c["id"] for c in tables["repose"]["cases"]])
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])

@@ -74,6 +74,12 @@ def heap_context(
     mats = {m: dict(mats_table["materials"][m]) for m in types}
     for m, values in case.get("overrides", {}).items():
         mats[m].update(values)
+    cap = heap.get("youngs_modulus_cap")
+    if cap is not None:
+        # a numerical shortcut, not a material property: the time step grows as E^-1/2
+        # (decks/repose.yaml; accepted by the equivalence study, results/equivalence/)
+        for m in particle_types:
+            mats[m]["youngs_modulus"] = min(mats[m]["youngs_modulus"], cap)
     props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
                                          restitution={m: restitution[m] for m in particle_types})
     diameters = heap["particle_diameters"]
@@ -95,11 +101,17 @@ def heap_context(
                 "min_steps": int(round(block.get("min_time", 0.0) / dt))}
 
     funnel_top = funnel.funnel_top_height(geometry)
+    skin = 0.5 * min(diameters)
+    # LIGGGHTS bins at half the neighbour cutoff by default; the box is sized by the base disc and
+    # mostly empty, so cutoff-sized bins (8x fewer) make each neighbour rebuild cheaper.
+    bin_size = {"cutoff": max(diameters) + skin, "half_cutoff": None}[heap["neighbor_bins"]]
     return {
         "types": types, "wall_type": len(types), "props": props,
         "contact": {"cohesion": None, "limit_force": False, **heap["contact"]},
         "ranks": ranks, "timestep": dt, "rayleigh_limit": heap["timestep"]["rayleigh_limit"],
-        "gravity": heap["gravity"], "skin": 0.5 * min(diameters),
+        "hertz_limit": heap["timestep"]["hertz_limit"],
+        "gravity": heap["gravity"], "skin": skin, "bin_size": bin_size,
+        "youngs_modulus": {m: mats[m]["youngs_modulus"] for m in particle_types},
         "box_half": heap["base_radius"] + 0.05, "base_radius": heap["base_radius"], "box_top": funnel_top + 0.01,
         "funnel_stl": funnel_stl, "outlet_height": geometry["outlet_height"],
         "funnel_top_radius": funnel.funnel_radius_at(geometry, funnel_top) + 0.005,
@@ -133,7 +145,7 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
         old.unlink()
     funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
     run = liggghts.run_liggghts(deck, ranks=context["ranks"], rayleigh_limit=context["rayleigh_limit"],
-                                label=workdir.name)
+                                hertz_limit=context["hertz_limit"], label=workdir.name)
     screen = run.screen.read_text(errors="replace")
 
     def fail(why: str) -> None:
@@ -161,6 +173,10 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
         "n_rolled_off": inserted - on_base,
         "t_plate_removed_s": t_open, "t_settled_s": t_settled, "timestep_s": context["timestep"],
         "steps": int(run.last("Step")), "wall_time_s": run.wall_time_s, "ranks": context["ranks"],
+        "youngs_modulus": context["youngs_modulus"],
+        "max_rayleigh_fraction": max(v for b in run.thermo for v in b.get("ts[1]", [0.0])),
+        "max_hertz_fraction": max(v for b in run.thermo for v in b.get("ts[2]", [0.0])),
+        "max_skin_fraction": max(v for b in run.thermo for v in b.get("ts[3]", [0.0])),
         "particle_steps_per_s": inserted * int(run.last("Step")) / max(run.wall_time_s, 1e-9),
     }
     tmp = workdir / ".heap.json.tmp"

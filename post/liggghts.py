@@ -1,8 +1,10 @@
 """One way to run LIGGGHTS: render a deck from its template, run the real binary, check the run.
 
 A run fails (`LiggghtsError`, with the tail of the screen output in the message) on a non-zero
-exit, an ``ERROR`` line, lost atoms, NaN in the thermo output, or a time step above the allowed
-fraction of the Rayleigh time (the ``ts[1]`` thermo column of ``fix check/timestep/gran``).
+exit, an ``ERROR`` line, lost atoms, NaN in the thermo output, or a time step that resolves the
+contacts too coarsely: above the allowed fraction of the Rayleigh time (``ts[1]``) or of the Hertz
+collision time at the fastest particle (``ts[2]``), or a step in which two particles can close
+half the neighbour skin (``ts[3]`` of 0.5 or more); the columns of ``fix check/timestep/gran``.
 LIGGGHTS loses its error messages on abort unless its screen goes to stdout, so the screen is
 captured from stdout (``screen.txt``) and the log is kept beside it (``log.txt``).
 """
@@ -108,6 +110,7 @@ def run_liggghts(
     deck: str | Path,
     ranks: int = 1,
     rayleigh_limit: float | None = None,
+    hertz_limit: float | None = None,
     expected_atoms: int | None = None,
     progress_every_s: float = 30.0,
     label: str = "",
@@ -115,7 +118,9 @@ def run_liggghts(
     """Run ``deck`` with LIGGGHTS in the deck's own directory and check the run.
 
     ``rayleigh_limit`` is the largest allowed time step as a fraction of the Rayleigh time
-    (checked against the ``ts[1]`` thermo column when the deck prints it); ``expected_atoms``
+    (checked against the ``ts[1]`` thermo column when the deck prints it), ``hertz_limit`` the
+    largest allowed fraction of the Hertz time (``ts[2]``: 1 / hertz_limit steps per collision at
+    the fastest particle's speed); a ``ts[3]`` column of 0.5 or more always fails; ``expected_atoms``
     is checked against the last ``Atoms`` column. Every ``progress_every_s`` seconds the latest
     thermo line goes to stderr, so a long run shows progress.
     """
@@ -165,6 +170,18 @@ def run_liggghts(
         fractions = [v for block in thermo for v in block.get("ts[1]", [])]
         if fractions and max(fractions) > rayleigh_limit:
             fail(f"time step is {max(fractions):.3g} of the Rayleigh time, above the limit {rayleigh_limit}")
+    if hertz_limit is not None:
+        fractions = [v for block in thermo for v in block.get("ts[2]", [])]
+        if fractions and max(fractions) > hertz_limit:
+            fail(f"time step is {max(fractions):.3g} of the Hertz collision time at the fastest particle "
+                 f"({1 / max(fractions):.1f} steps per collision), above the limit {hertz_limit} "
+                 f"(at least {1 / hertz_limit:.0f} steps)")
+    # ts[3]: the distance two particles can close in one step (twice the fastest speed times dt)
+    # over the skin; LIGGGHTS warns from 0.5 on (the half skin each particle may use up)
+    skin = [v for block in thermo for v in block.get("ts[3]", [])]
+    if skin and max(skin) >= 0.5:
+        fail(f"two particles can close {max(skin):.3g} of the neighbour skin in one step (0.5 or more: "
+             f"contacts can be missed); lower the time step or enlarge the skin")
     if expected_atoms is not None:
         try:
             atoms = int(result.last("Atoms"))

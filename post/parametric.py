@@ -102,4 +102,6 @@ def heap_context(config: Mapping, tables: Mapping, n_particles: int, seed: int, 
     mats, e = ingredient_materials(config, tables["materials"])
     case = {"id": config["id"], "composition": {"A": 0.5, "B": 0.5}}
     rep = tables["repose"]
-    return heap.heap_context(case, rep["heap"], rep["funnel"], mats, e, n_particles, seed, ranks=ranks)
+    # stiffness is this study's own variable (and its stiffness_scale): the repose heaps' modulus cap does not apply
+    procedure = {**rep["heap"], "youngs_modulus_cap": None}
+    return heap.heap_context(case, procedure, rep["funnel"], mats, e, n_particles, seed, ranks=ranks)

@@ -25,7 +25,7 @@ from scipy import stats
 
 from post import config, heap, parametric, repose, segregation
 from post.io import write_csv, write_json
-from post.repose_study import mean_ci95
+from post.stats import mean_ci95
 
 #: Cs columns of a heap: name -> estimator of ``segregation.analyse_heap``.
 ESTIMATORS = {"Cs": "volume", "Cs_plan_view": "plan_view"}

@@ -15,13 +15,14 @@ import argparse
 import json
 import math
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from post import config, heap, repose
+from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
 
@@ -51,14 +52,18 @@ def run_dir(runs_root: Path, case_id: str, rolling: dict[str, float], particles:
 
 
 def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root: Path,
-             rolling: dict[str, float] | None = None, particles: int | None = None) -> dict:
-    """Run (or reuse) one heap and measure its angle of repose by both methods."""
+             rolling: dict[str, float] | None = None, particles: int | None = None,
+             procedure: dict | None = None) -> dict:
+    """Run (or reuse) one heap and measure its angle of repose by both methods.
+
+    ``procedure`` replaces the repose table's ``heap`` block (the equivalence study's reference).
+    """
     rep, scale = tables["repose"], tables["scale"]["repose"]
     case = next(c for c in rep["cases"] if c["id"] == case_id)
     rolling = rolling or rolling_frictions(tables, case, {})
     particles = particles or scale["particles"]
     case = dict(case, overrides={m: dict(case.get("overrides", {}).get(m, {}), rolling_friction=v) for m, v in rolling.items()})
-    context = heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], restitution,
+    context = heap.heap_context(case, procedure or rep["heap"], rep["funnel"], tables["materials"], restitution,
                                 particles, seed, ranks=scale["ranks"])
     workdir = run_dir(runs_root, case_id, rolling, particles, seed)
     summary = heap.run_heap(workdir, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
@@ -78,14 +83,15 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
     return {**about, **summary, "no_heap": False, **result.to_dict()}
 
 
-def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path) -> dict:
+def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path, jobs: int = 1) -> dict:
     """Rolling friction of a one-material case whose mean slicing angle matches the measured angle.
 
     Each evaluation is the mean over the scale's seeds. A scan of ``rolling_friction_range``'s
     ends and the table's value finds a bracketing pair; regula falsi (Illinois) then stops when
     the mean angle is within ``angle_tolerance_deg`` of the target or after ``max_evaluations``.
     When no scanned pair encloses the target, the result says so (status ``unreachable``, with
-    the reachable range) and reports no calibrated value.
+    the reachable range) and reports no calibrated value. ``jobs`` heaps of one evaluation run
+    side by side (each on the scale's ranks).
     """
     rep, cal = tables["repose"], tables["repose"]["calibration"]
     case = next(c for c in rep["cases"] if c["id"] == case_id)
@@ -95,7 +101,12 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
     evaluations = []
 
     def angle(rf: float) -> float:
-        runs = [run_case(tables, case_id, k, restitution, runs_root, {material: rf}) for k in seeds]
+        args = [(tables, case_id, k, restitution, runs_root, {material: rf}) for k in seeds]
+        if jobs > 1:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                runs = list(pool.map(run_case, *zip(*args)))
+        else:
+            runs = [run_case(*a) for a in args]
         mean, ci = mean_ci95([r["angle_slicing_deg"] for r in runs])
         evaluations.append({"rolling_friction": rf, "angle_slicing_deg": mean, "angle_slicing_ci95": ci,
                             "angle_conefit_deg": float(np.mean([r["angle_conefit_deg"] for r in runs]))})
@@ -143,15 +154,6 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
     result["evaluations"] = evaluations
     print(f"[calibrate {case_id}] {result['message']}", file=sys.stderr)
     return result
-
-
-def mean_ci95(values) -> tuple[float, float]:
-    """Mean and half-width of its 95 % confidence interval (Student t; NaN for one value)."""
-    values = np.asarray(values, dtype=float)
-    n = len(values)
-    if n < 2:
-        return float(values.mean()), math.nan
-    return float(values.mean()), float(stats.t.ppf(0.975, n - 1) * values.std(ddof=1) / math.sqrt(n))
 
 
 def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] = ()) -> pd.DataFrame:
@@ -260,6 +262,7 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--case", required=True)
         p.add_argument("--restitution", nargs="+", required=True, help="restitution calibration rows (CSV)")
         p.add_argument("--runs", required=True, help="root directory of the heap runs")
+    sub.choices["calibrate"].add_argument("--jobs", type=int, default=1, help="cores for heaps side by side")
     h = sub.choices["heap"]
     h.add_argument("--seed", type=int, required=True)
     h.add_argument("--calibration", nargs="*", default=[], help="calibrated rolling frictions (JSON)")
@@ -278,7 +281,8 @@ def main(argv: list[str] | None = None) -> int:
             rolling = rolling_frictions(tables, case, _calibrated(args.calibration))
             write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
         elif args.step == "calibrate":
-            write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs)), args.out)
+            jobs = max(1, args.jobs // tables["scale"]["repose"]["ranks"])
+            write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs), jobs), args.out)
         elif args.step == "size":
             frame = size_study(tables, restitution, Path(args.runs))
             plot_size_study(frame, Path(args.figure))

@@ -19,7 +19,7 @@ import pandas as pd
 
 from post import config, repose, segregation
 from post.io import write_csv, write_json
-from post.repose_study import mean_ci95
+from post.stats import mean_ci95
 
 #: Estimators written to the summary: method name -> key of ``segregation.analyse_heap``.
 PARTICLE_METHODS = {"particles": "plan_view", "particles_volume_layer": "volume_layer", "particles_volume": "volume"}

@@ -52,13 +52,14 @@ rule repose_calibrate:
         materials=study_params("materials"),
         measured=lambda w: TABLES["measured_repose"]["angles_deg"][repose_case(w.case)["measured"]],
         scale=REPOSE_SCALE,
-    threads: REPOSE_SCALE["ranks"]
+    # one evaluation's seeds run side by side: 1-rank heaps two at a time
+    threads: max(2, REPOSE_SCALE["ranks"])
     log:
         f"{OUT}/logs/repose/calibration/{{case}}.log",
     benchmark:
         f"{OUT}/benchmarks/repose/calibration/{{case}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case}"
+        "{PYTHON} -m post.repose_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case} --jobs {threads}"
         " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output} > {log} 2>&1"
 
 

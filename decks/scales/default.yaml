@@ -5,7 +5,7 @@ restitution:
 repose:
   particles: 6000       # per heap: the smallest count whose heap has a slope (results/repose/angle_vs_particles.png)
   seeds: 3            # replicate heaps per case: every angle is a mean over them
-  ranks: 2            # MPI ranks per heap (threads of the job)
+  ranks: 1            # MPI ranks per heap: 1-rank heaps run two at a time on 2 cores
   size_study:         # angle against particle count (shows which scale has a slope)
     case: sand
     particles: [1500, 3000, 6000, 12000]
@@ -18,3 +18,6 @@ parametric:
   ranks: 1            # two heaps side by side on 2 cores
   stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); tested by stiffness_check
   stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1, 1.0]   # up to the paper's own moduli (x1: 20 min per heap)
+equivalence:
+  seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
+  margin_factor: 1     # the margins as stated

@@ -18,3 +18,6 @@ parametric:
   ranks: 2
   stiffness_scale: 1.0      # the paper's moduli: 1e8 Pa, case 3's A 1e10 Pa (hard_particles)
   stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1, 1.0]
+equivalence:
+  seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
+  margin_factor: 1     # the margins as stated

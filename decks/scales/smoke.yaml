@@ -18,3 +18,6 @@ parametric:
   ranks: 1            # two heaps side by side on 2 cores
   stiffness_scale: 1.0e-3   # ingredient moduli x 1e-3: 1e5 Pa (case 3's A: 1e7); see decks/parametric.yaml
   stiffness_check: [1.0e-3, 1.0e-2, 1.0e-1]   # the stiffness-check case at these factors
+equivalence:
+  seeds: 3            # paired seeds per case: heaps with the shortcuts and with the reference decks
+  margin_factor: 3     # 1500-particle heaps have no slope: three times the margins, a plumbing check

@@ -36,7 +36,7 @@ properties:
   heap:
     type: object
     additionalProperties: false
-    required: [particle_diameters, contact, restitution_mapping, timestep, insertion_clearance,
+    required: [particle_diameters, contact, restitution_mapping, timestep, youngs_modulus_cap, neighbor_bins, insertion_clearance,
                min_insert_fraction, base_radius, chunk_time, snapshot_interval, fill, discharge]
     properties:
       particle_diameters: {type: array, minItems: 1, items: {$ref: "#/$defs/positive"}}
@@ -52,10 +52,13 @@ properties:
       timestep:
         type: object
         additionalProperties: false
-        required: [rayleigh_fraction, rayleigh_limit]
+        required: [rayleigh_fraction, rayleigh_limit, hertz_limit]
         properties:
           rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
           rayleigh_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
+          hertz_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
+      youngs_modulus_cap: {type: ["number", "null"], exclusiveMinimum: 0}
+      neighbor_bins: {enum: [cutoff, half_cutoff]}
       insertion_clearance: {type: number, minimum: 0}
       min_insert_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       base_radius: {$ref: "#/$defs/positive"}

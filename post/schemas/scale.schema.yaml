@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/scales/<scale>.yaml
 type: object
 additionalProperties: false
-required: [scale, restitution, repose, segregation, parametric]
+required: [scale, restitution, repose, segregation, parametric, equivalence]
 properties:
   scale: {type: string, pattern: "^[a-z0-9_-]+$"}
   restitution:
@@ -46,3 +46,10 @@ properties:
         type: array
         description: factors at which decks/parametric.yaml's stiffness_check case is repeated (empty = no check)
         items: {type: number, exclusiveMinimum: 0, maximum: 1}
+  equivalence:
+    type: object
+    additionalProperties: false
+    required: [seeds, margin_factor]
+    properties:
+      seeds: {type: integer, minimum: 2, description: paired seeds per case (a paired interval needs two)}
+      margin_factor: {type: number, minimum: 1, description: decks/equivalence.yaml's margins times this (wider for heaps too small to have a slope)}

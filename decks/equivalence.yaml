@@ -1,0 +1,28 @@
+# Equivalence study: the heap shortcuts of decks/repose.yaml (a larger time step, the sand
+# modulus capped, cutoff-sized neighbour bins) are accepted only if the heaps they give are
+# equivalent to the heaps of the reference procedure below, on the SAME seeds (same packings):
+# per seed, shortcut minus reference, two one-sided tests (TOST) against the margins.
+# The change is accepted when every observable of every case passes (an intersection-union
+# test: its error rate is alpha without a multiplicity correction). Seeds come from the scale.
+
+# The reference: the repose table's heap block with these entries replaced (the decks before
+# the shortcuts).
+reference:
+  timestep: {rayleigh_fraction: 0.15, rayleigh_limit: 0.2, hertz_limit: 1.0}
+  youngs_modulus_cap: null
+  neighbor_bins: half_cutoff
+
+cases: [sand, mixture]    # decks/repose.yaml cases; rolling friction: the materials table's values
+alpha: 0.05               # TOST level: the 90 % interval of the paired difference lies inside the margins
+
+# Equivalence margins of the paired difference (shortcut - reference): the smallest change that
+# would matter to a study's conclusion. Scales may widen them (decks/scales/*.yaml).
+margins:
+  angle_slicing_deg: 1.0         # the calibration's own tolerance
+  angle_conefit_deg: 1.0
+  apex_height_mm: 1.0            # about half a particle diameter
+  base_radius_mm: 1.5            # R, the area-equivalent outline radius seen from above (segregation)
+  rolled_off_fraction: 0.005     # of the inserted particles
+  scattered_fraction: 0.01       # particles not connected to the heap body
+  Cs_plan_view: 0.03             # mixture cases only: Eq. (5) by plan-view area (what DIP sees)
+  Cs_volume: 0.03                # ... and by volume

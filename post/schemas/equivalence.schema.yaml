@@ -1,0 +1,36 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: decks/equivalence.yaml
+type: object
+additionalProperties: false
+required: [reference, cases, alpha, margins]
+properties:
+  reference:
+    type: object
+    description: entries of decks/repose.yaml's heap block replaced for the reference heaps
+    additionalProperties: false
+    properties:
+      timestep:
+        type: object
+        additionalProperties: false
+        properties:
+          rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+          rayleigh_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
+          hertz_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
+      youngs_modulus_cap: {type: ["number", "null"], exclusiveMinimum: 0}
+      neighbor_bins: {enum: [cutoff, half_cutoff]}
+  cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
+  alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5}
+  margins:
+    type: object
+    additionalProperties: false
+    required: [angle_slicing_deg, angle_conefit_deg, apex_height_mm, base_radius_mm, rolled_off_fraction,
+               scattered_fraction, Cs_plan_view, Cs_volume]
+    properties:
+      angle_slicing_deg: {type: number, exclusiveMinimum: 0}
+      angle_conefit_deg: {type: number, exclusiveMinimum: 0}
+      apex_height_mm: {type: number, exclusiveMinimum: 0}
+      base_radius_mm: {type: number, exclusiveMinimum: 0}
+      rolled_off_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      scattered_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      Cs_plan_view: {type: number, exclusiveMinimum: 0}
+      Cs_volume: {type: number, exclusiveMinimum: 0}

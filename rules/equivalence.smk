@@ -1,0 +1,60 @@
+# Equivalence study: the repose table's heap shortcuts against the reference decks on the same
+# seeds (decks/equivalence.yaml, post/equivalence_study.py, post/stats.py).
+
+EQUIVALENCE = TABLES["equivalence"]
+EQUIVALENCE_SEEDS = list(range(TABLES["scale"]["equivalence"]["seeds"]))
+# its own run directories: a job never shares a run directory with another job
+EQUIVALENCE_RUNS = f"{OUT}/equivalence/runs"
+
+
+def equivalence_outputs():
+    return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png"]
+
+
+rule equivalence_heap:
+    """One heap of one variant (shortcut or reference), one case, one seed, and its observables."""
+    output:
+        f"{OUT}/equivalence/heaps/{{variant}}/{{case}}/seed{{seed}}.json",
+    input:
+        "templates/heap.in.j2",
+        "templates/_contact.j2",
+        restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
+    wildcard_constraints:
+        variant="shortcut|reference",
+    params:
+        case=lambda w: repose_case(w.case),
+        heap=REPOSE["heap"],
+        reference=lambda w: EQUIVALENCE["reference"] if w.variant == "reference" else None,
+        funnel=REPOSE["funnel"],
+        materials=study_params("materials"),
+        analysis={k: SEGREGATION[k] for k in ("sand_material", "cut_fraction")},
+        scale=HEAP_SCALE,
+    threads: REPOSE_SCALE["ranks"]
+    log:
+        f"{OUT}/logs/equivalence/{{variant}}/{{case}}/seed{{seed}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/equivalence/{{variant}}/{{case}}/seed{{seed}}.tsv"
+    shell:
+        "{PYTHON} -m post.equivalence_study heap --root {BASEDIR} --scale {SCALE} --variant {wildcards.variant}"
+        " --case {wildcards.case} --seed {wildcards.seed} --restitution {input.restitution}"
+        " --runs {EQUIVALENCE_RUNS}/{wildcards.variant} --out {output} > {log} 2>&1"
+
+
+rule equivalence_summary:
+    """Paired TOST per case and observable, the cost ratios, and the figure."""
+    output:
+        table=f"{OUT}/equivalence/heap_shortcuts.csv",
+        cost=f"{OUT}/equivalence/heap_shortcuts_cost.csv",
+        figure=report(f"{OUT}/equivalence/heap_shortcuts.png", caption="captions/heap_shortcuts.rst", category="Equivalence"),
+    input:
+        expand(f"{OUT}/equivalence/heaps/{{variant}}/{{case}}/seed{{seed}}.json",
+               variant=["reference", "shortcut"], case=EQUIVALENCE["cases"], seed=EQUIVALENCE_SEEDS),
+    params:
+        alpha=EQUIVALENCE["alpha"],
+        margins=EQUIVALENCE["margins"],
+        factor=TABLES["scale"]["equivalence"]["margin_factor"],
+    log:
+        f"{OUT}/logs/equivalence/summary.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
