@@ -26,3 +26,14 @@ margins:
   scattered_fraction: 0.01       # particles not connected to the heap body
   Cs_plan_view: 0.03             # mixture cases only: Eq. (5) by plan-view area (what DIP sees)
   Cs_volume: 0.03                # ... and by volume
+
+# Where the shortcuts hold: each setting swept alone from the reference on the scale's
+# sweep_seeds (the first reference seeds: paired). An observable holds at a value while its
+# paired difference from the reference is equivalent (TOST) within the reference heaps' own
+# seed-to-seed standard deviation; results/equivalence/sweep_limits.csv names the last value
+# where every observable holds.
+sweeps:
+  case: mixture
+  rayleigh_fraction: [0.2, 0.25, 0.3, 0.4]           # of the Rayleigh time, at the reference modulus
+  youngs_modulus_cap: [3.0e6, 1.0e6, 3.0e5, 1.0e5]   # Pa, at the reference time-step fraction
+  observables: [angle_slicing_deg, base_radius_mm, sand_fraction_inner, sand_fraction_outer]

@@ -83,6 +83,12 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     eq_path = root / TABLES["equivalence"][0]
     for i, case in enumerate(tables["equivalence"]["cases"]):
         require_known(eq_path, case, f"cases.{i}", case, [c["id"] for c in tables["repose"]["cases"]])
+    sweep_case = tables["equivalence"]["sweeps"]["case"]
+    require_known(eq_path, "sweeps", "sweeps.case", sweep_case, tables["equivalence"]["cases"])
+    eq_scale = tables["scale"]["equivalence"]
+    if eq_scale["sweep_seeds"] > eq_scale["seeds"]:
+        raise TableError(f"{scale_path}: field 'equivalence.sweep_seeds': {eq_scale['sweep_seeds']} exceeds "
+                         f"equivalence.seeds {eq_scale['seeds']} (the sweeps pair with the reference seeds)")
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])

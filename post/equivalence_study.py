@@ -2,6 +2,7 @@
 
     python -m post.equivalence_study heap      --scale S --variant shortcut|reference --case ID --seed K --restitution CSV... --runs DIR --out JSON
     python -m post.equivalence_study summarize --scale S --heaps JSON... --out CSV --cost CSV --figure PNG
+    python -m post.equivalence_study sweeps    --scale S --heaps JSON... --out CSV --limits CSV --figure PNG
 
 Every case and seed is run twice: with the repose table's heap block (the shortcuts) and with
 ``decks/equivalence.yaml``'s reference procedure, the same seed giving the same packing. Each
@@ -35,24 +36,47 @@ OBSERVABLES = {
 COST = ("steps", "wall_time_s", "particle_steps_per_s", "timestep_s")
 
 
+SWEPT = ("rayleigh_fraction", "youngs_modulus_cap")
+
+
+def sweep_variant(setting: str, value: float) -> str:
+    """Name of the variant that sweeps one setting from the reference, e.g. ``rayleigh_fraction-0.25``."""
+    return f"{setting}-{value:g}"
+
+
+def sweep_variants(tables: dict) -> list[tuple[str, str, float]]:
+    """``(variant, setting, value)`` of every sweep point of ``decks/equivalence.yaml``."""
+    sweeps = tables["equivalence"]["sweeps"]
+    return [(sweep_variant(s, v), s, v) for s in SWEPT for v in sweeps[s]]
+
+
 def procedure(tables: dict, variant: str) -> dict:
-    """The heap block of one variant: the repose table's, or it with the reference's entries replaced."""
+    """The heap block of one variant: the repose table's (``shortcut``), the reference's, or the
+    reference with one setting swept (``rayleigh_fraction-0.3``, ``youngs_modulus_cap-3e+05``)."""
     block = copy.deepcopy(tables["repose"]["heap"])
+    if variant == "shortcut":
+        return block
+    for key, value in tables["equivalence"]["reference"].items():
+        block[key] = {**block[key], **value} if isinstance(value, dict) else value
     if variant == "reference":
-        for key, value in tables["equivalence"]["reference"].items():
-            if isinstance(value, dict):
-                block[key] = {**block[key], **value}
-            else:
-                block[key] = value
-    elif variant != "shortcut":
-        raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
+        return block
+    swept = {name: (setting, value) for name, setting, value in sweep_variants(tables)}
+    if variant not in swept:
+        raise ValueError(f"unknown variant {variant!r} (known: {', '.join([*VARIANTS, *swept])})")
+    setting, value = swept[variant]
+    if setting == "rayleigh_fraction":
+        step = block["timestep"]
+        block["timestep"] = {**step, "rayleigh_fraction": value, "rayleigh_limit": max(step["rayleigh_limit"], value)}
+    else:
+        block["youngs_modulus_cap"] = value
     return block
 
 
 def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> dict:
     """The compared observables of one heap (``run``: a ``repose_study.run_case`` result)."""
     out = {"angle_slicing_deg": math.nan, "angle_conefit_deg": math.nan, "apex_height_mm": math.nan,
-           "base_radius_mm": math.nan, "Cs_plan_view": math.nan, "Cs_volume": math.nan}
+           "base_radius_mm": math.nan, "Cs_plan_view": math.nan, "Cs_volume": math.nan,
+           "sand_fraction_inner": math.nan, "sand_fraction_outer": math.nan}
     n = run["n_inserted"]
     out["rolled_off_fraction"] = run["n_rolled_off"] / n
     out["scattered_fraction"] = run["n_scattered"] / n
@@ -67,8 +91,9 @@ def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> d
     if sand_material in types and len(types) > 1:
         is_sand = type_ids[in_heap] == types.index(sand_material) + 1
         result = segregation.analyse_heap(p, r, is_sand, cut_fraction=cut_fraction)
-        out.update(base_radius_mm=1e3 * result["base_radius"], Cs_plan_view=result["plan_view"]["Cs"],
-                   Cs_volume=result["volume"]["Cs"])
+        plan = result["plan_view"]
+        out.update(base_radius_mm=1e3 * result["base_radius"], Cs_plan_view=plan["Cs"], Cs_volume=result["volume"]["Cs"],
+                   sand_fraction_inner=plan["sand_fraction_inner"], sand_fraction_outer=plan["sand_fraction_outer"])
     else:
         out["base_radius_mm"] = 1e3 * segregation.heap_geometry(p, r)[1]
     return out
@@ -115,8 +140,9 @@ def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.Dat
                                    for k, v in test.to_dict().items()}})
         entry = {"case": case, "n_seeds": len(seeds)}
         for column in ("steps", "wall_time_s"):
+            # speed-up: reference over shortcut, per seed, geometric mean
             ratio, low, high = stats.paired_ratio(new[column], ref[column])
-            entry[f"{column}_ratio"], entry[f"{column}_ratio_ci95_low"], entry[f"{column}_ratio_ci95_high"] = ratio, low, high
+            entry[f"speedup_{column}"], entry[f"speedup_{column}_ci95_low"], entry[f"speedup_{column}_ci95_high"] = ratio, low, high
             entry[f"{column}_reference_mean"], entry[f"{column}_shortcut_mean"] = ref[column].mean(), new[column].mean()
         entry["particle_steps_per_s_reference_mean"] = ref["particle_steps_per_s"].mean()
         entry["particle_steps_per_s_shortcut_mean"] = new["particle_steps_per_s"].mean()
@@ -126,6 +152,79 @@ def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.Dat
     accepted = bool((table["verdict"] == "equivalent").all())
     table["shortcuts_accepted"] = accepted
     return table, pd.DataFrame(cost)
+
+
+def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per sweep point and observable: paired difference from the reference, TOST within the
+    reference heaps' seed-to-seed standard deviation; and per setting the last value that holds.
+
+    The margin (the spread) is estimated from every reference seed of the sweep case; the pairs
+    are the sweep's seeds. ``holds`` is False at the first value (in the order of the table)
+    where any observable is not equivalent, and stays False beyond it.
+    """
+    runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
+    spec = tables["equivalence"]
+    case = spec["sweeps"]["case"]
+    ref = runs[(runs["case"] == case) & (runs["variant"] == "reference")].set_index("seed").sort_index()
+    rows = []
+    for variant, setting, value in sweep_variants(tables):
+        new = runs[(runs["case"] == case) & (runs["variant"] == variant)].set_index("seed").sort_index()
+        seeds = new.index.intersection(ref.index)
+        for observable in spec["sweeps"]["observables"]:
+            spread = float(ref[observable].std(ddof=1))
+            a, b = ref.loc[seeds, observable].to_numpy(float), new.loc[seeds, observable].to_numpy(float)
+            row = {"setting": setting, "value": value, "observable": observable, "n_pairs": len(seeds),
+                   "spread_sd": spread, "n_reference": int(ref[observable].notna().sum()),
+                   "steps_mean": float(new.loc[seeds, "steps"].mean()),
+                   "speedup_steps": float(stats.paired_ratio(new.loc[seeds, "steps"], ref.loc[seeds, "steps"])[0])}
+            if not (np.isfinite(a).all() and np.isfinite(b).all() and spread > 0):
+                rows.append({**row, "verdict": "no heap: not tested"})
+                continue
+            test = stats.tost_paired(a, b, spread, spec["alpha"])
+            rows.append({**row, "mean_difference": test.mean_difference, "ci_low": test.ci_low,
+                         "ci_high": test.ci_high, "p_tost": test.p_tost, "verdict": test.verdict,
+                         "resolved_below": test.resolved_below})
+    table = pd.DataFrame(rows)
+    limits = []
+    for setting in SWEPT:
+        sub = table[table["setting"] == setting]
+        holding, last = True, None
+        for value in spec["sweeps"][setting]:
+            ok = bool((sub[sub["value"] == value]["verdict"] == "equivalent").all())
+            holding = holding and ok
+            table.loc[(table["setting"] == setting) & (table["value"] == value), "holds"] = holding
+            if holding:
+                last = value
+        limits.append({"setting": setting, "case": case, "last_value_that_holds": last,
+                       "values": ";".join(f"{v:g}" for v in spec["sweeps"][setting]),
+                       "observables": ";".join(spec["sweeps"]["observables"])})
+    return table, pd.DataFrame(limits)
+
+
+def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
+    """Paired difference from the reference in units of the seed-to-seed spread, per setting."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(SWEPT), figsize=(11.0, 4.0), constrained_layout=True)
+    for ax, setting in zip(axes, SWEPT):
+        sub = table[(table["setting"] == setting) & table["verdict"].isin(["equivalent", "not resolved", "different"])]
+        for k, (observable, obs) in enumerate(sub.groupby("observable", sort=False)):
+            x = obs["value"].to_numpy(float) * (1.0 + 0.03 * (k - 1.5))
+            s = obs["spread_sd"].to_numpy(float)
+            m = obs["mean_difference"].to_numpy(float)
+            ax.errorbar(x, m / s, yerr=[(m - obs["ci_low"]) / s, (obs["ci_high"] - m) / s], fmt="o-", capsize=3,
+                        label=observable)
+        ax.axhspan(-1, 1, color="0.9", zorder=0)
+        ax.axhline(0, color="0.5", lw=0.8)
+        ax.set(xscale="log" if setting == "youngs_modulus_cap" else "linear",
+               xlabel={"rayleigh_fraction": "time step / Rayleigh time", "youngs_modulus_cap": "particle modulus cap (Pa)"}[setting],
+               ylabel="difference from reference / seed-to-seed sd", title=f"sweep of {setting}")
+        ax.legend(fontsize=7)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
 
 
 def plot(table: pd.DataFrame, path: Path) -> None:
@@ -162,7 +261,7 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--root", default=".")
         p.add_argument("--out", required=True)
     h = sub.choices["heap"]
-    h.add_argument("--variant", choices=VARIANTS, required=True)
+    h.add_argument("--variant", required=True, help="shortcut, reference, or a sweep point such as rayleigh_fraction-0.3")
     h.add_argument("--case", required=True)
     h.add_argument("--seed", type=int, required=True)
     h.add_argument("--restitution", nargs="+", required=True)
@@ -171,12 +270,24 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--heaps", nargs="+", required=True)
     s.add_argument("--cost", required=True)
     s.add_argument("--figure", required=True)
+    w = sub.add_parser("sweeps")
+    w.add_argument("--scale", default="default")
+    w.add_argument("--root", default=".")
+    w.add_argument("--out", required=True)
+    w.add_argument("--heaps", nargs="+", required=True)
+    w.add_argument("--limits", required=True)
+    w.add_argument("--figure", required=True)
     args = parser.parse_args(argv)
     try:
         tables = config.load_tables(args.root, args.scale)
         if args.step == "heap":
             restitution = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
             write_json(run_variant(tables, args.variant, args.case, args.seed, restitution, Path(args.runs)), args.out)
+        elif args.step == "sweeps":
+            table, limits = summarize_sweeps(tables, args.heaps)
+            plot_sweeps(table, Path(args.figure))
+            write_csv(limits, args.limits)
+            write_csv(table, args.out)
         else:
             table, cost = summarize(tables, args.heaps)
             plot(table, Path(args.figure))

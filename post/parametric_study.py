@@ -123,6 +123,7 @@ def per_configuration(configs: list[dict], heaps: pd.DataFrame) -> pd.DataFrame:
             entry[f"{column}_mean"], entry[f"{column}_ci95"] = mean_ci95(sub[column])
         entry.update(n_seeds=len(sub), timestep_s=float(sub["timestep_s"].iloc[0]), steps_mean=float(sub["steps"].mean()),
                      wall_time_s_mean=float(sub["wall_time_s"].mean()), wall_time_s_total=float(sub["wall_time_s"].sum()),
+                     particle_steps_per_s_mean=float(sub["particle_steps_per_s"].mean()),
                      hard_particles=bool(sub["hard_particles"].iloc[0]), n_inserted_mean=float(sub["n_inserted"].mean()),
                      apex_height_mm_mean=1e3 * float(sub["apex_height"].mean()))
         rows.append(entry)

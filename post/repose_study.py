@@ -176,7 +176,9 @@ def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] 
             "measured_deg": tables["measured_repose"]["angles_deg"].get(case.get("measured") or "", {}).get("value", math.nan),
             "n_seeds": len(sub), "n_no_heap": int(sub["no_heap"].sum()), "n_inserted_mean": sub["n_inserted"].mean(),
             "n_scattered_mean": sub["n_scattered"].mean(), "n_rolled_off_mean": sub["n_rolled_off"].mean(), "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(),
-            "wall_time_s_mean": sub["wall_time_s"].mean(),
+            "wall_time_s_mean": sub["wall_time_s"].mean(), "steps_mean": sub["steps"].mean(),
+            "timestep_s": sub["timestep_s"].iloc[0], "particle_steps_per_s_mean": sub["particle_steps_per_s"].mean(),
+            "ranks": int(sub["ranks"].iloc[0]),
             "calibration": ";".join(f"{m}={by_material.get(m, {}).get('status', 'table value')}" for m in case["composition"]),
             "calibration_message": " ".join(by_material.get(m, {}).get("message", "") for m in case["composition"]).strip(),
         })

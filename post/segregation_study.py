@@ -57,7 +57,8 @@ def analyse(tables: dict, heap_json: Path, outdir: Path) -> dict:
             result["dip_render"] = found.to_dict()
             result["dip_render"]["radius_true_px"] = pixels.length_to_pixels(result["base_radius"])
     plotter.close()
-    result.update(case=run["case"], seed=run["seed"], n_inserted=run["n_inserted"], workdir=run["workdir"])
+    result.update(case=run["case"], seed=run["seed"], n_inserted=run["n_inserted"], workdir=run["workdir"],
+                  **{k: run[k] for k in ("steps", "timestep_s", "wall_time_s", "particle_steps_per_s", "ranks")})
     return result
 
 
@@ -69,7 +70,8 @@ def rows_of(result: dict) -> list[dict]:
         r = result[key]
         rows.append({"case": result["case"], "seed": result["seed"], "method": method,
                      "sand_fraction_inner": r["sand_fraction_inner"], "sand_fraction_outer": r["sand_fraction_outer"],
-                     "Cs": r["Cs"], "base_radius_mm": 1e3 * result["base_radius"], "n_heap": result["n_heap"]})
+                     "Cs": r["Cs"], "base_radius_mm": 1e3 * result["base_radius"], "n_heap": result["n_heap"],
+                     **{k: result[k] for k in ("steps", "timestep_s", "wall_time_s", "particle_steps_per_s", "ranks")}})
     return rows
 
 

@@ -2,6 +2,7 @@
 import sys
 
 from post.config import TableError, load_tables
+from post.equivalence_study import sweep_variants
 
 SCALE = config.get("scale", "default")
 try:

@@ -5,10 +5,14 @@ EQUIVALENCE = TABLES["equivalence"]
 EQUIVALENCE_SEEDS = list(range(TABLES["scale"]["equivalence"]["seeds"]))
 # its own run directories: a job never shares a run directory with another job
 EQUIVALENCE_RUNS = f"{OUT}/equivalence/runs"
+SWEEP_CASE = EQUIVALENCE["sweeps"]["case"]
+SWEEP_SEEDS = list(range(TABLES["scale"]["equivalence"]["sweep_seeds"]))
+SWEEP_VARIANTS = [name for name, _, _ in sweep_variants(TABLES)]
 
 
 def equivalence_outputs():
-    return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png"]
+    return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png",
+            f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png"]
 
 
 rule equivalence_heap:
@@ -20,11 +24,12 @@ rule equivalence_heap:
         "templates/_contact.j2",
         restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
     wildcard_constraints:
-        variant="shortcut|reference",
+        variant="shortcut|reference|(rayleigh_fraction|youngs_modulus_cap)-[0-9.e+-]+",
     params:
         case=lambda w: repose_case(w.case),
         heap=REPOSE["heap"],
-        reference=lambda w: EQUIVALENCE["reference"] if w.variant == "reference" else None,
+        reference=lambda w: None if w.variant == "shortcut" else EQUIVALENCE["reference"],
+        sweep=lambda w: w.variant if w.variant not in ("shortcut", "reference") else None,
         funnel=REPOSE["funnel"],
         materials=study_params("materials"),
         analysis={k: SEGREGATION[k] for k in ("sand_material", "cut_fraction")},
@@ -58,3 +63,22 @@ rule equivalence_summary:
     shell:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+
+
+rule equivalence_sweeps:
+    """Each shortcut setting swept alone from the reference: where the heaps stay within their spread."""
+    output:
+        table=f"{OUT}/equivalence/sweeps.csv",
+        limits=f"{OUT}/equivalence/sweep_limits.csv",
+        figure=report(f"{OUT}/equivalence/sweeps.png", caption="captions/sweeps.rst", category="Equivalence"),
+    input:
+        expand(f"{OUT}/equivalence/heaps/reference/{SWEEP_CASE}/seed{{seed}}.json", seed=EQUIVALENCE_SEEDS),
+        expand(f"{OUT}/equivalence/heaps/{{variant}}/{SWEEP_CASE}/seed{{seed}}.json", variant=SWEEP_VARIANTS, seed=SWEEP_SEEDS),
+    params:
+        sweeps=EQUIVALENCE["sweeps"],
+        alpha=EQUIVALENCE["alpha"],
+    log:
+        f"{OUT}/logs/equivalence/sweeps.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study sweeps --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"

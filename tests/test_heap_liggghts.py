@@ -79,3 +79,34 @@ def test_both_methods_agree_on_a_heap_with_a_slope(tmp_path, tables_):
     result = repose.measure_repose(positions, radii)
     assert 15.0 < result.angle_slicing_deg < 40.0
     assert abs(result.angle_slicing_deg - result.angle_conefit_deg) < 2.5
+
+
+def test_too_few_steps_per_collision_fails(tmp_path, tables_):
+    # the time step is fixed by the Rayleigh fraction; a Hertz limit no step can meet must fail the run
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "sand")
+    strict = dict(rep["heap"], timestep=dict(rep["heap"]["timestep"], hertz_limit=0.01))
+    context = heap.heap_context(case, strict, rep["funnel"], mats, RESTITUTION, 300, seed=1)
+    with pytest.raises(liggghts.LiggghtsError, match="Hertz collision time"):
+        heap.run_heap(tmp_path, context, rep["funnel"], 0.97)
+    assert not (tmp_path / "heap.json").exists()
+
+
+def test_skin_crossed_in_one_step_fails(tmp_path, tables_):
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "sand")
+    context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 300, seed=1)
+    context["skin"] = 1.0e-6  # m: a falling particle crosses it in one step
+    with pytest.raises(liggghts.LiggghtsError, match="neighbour skin"):
+        heap.run_heap(tmp_path, context, rep["funnel"], 0.97)
+    assert not (tmp_path / "heap.json").exists()
+
+
+def test_time_step_checks_are_recorded(sand_heap, tables_):
+    rep, _ = tables_
+    _, context, summary = sand_heap
+    # LIGGGHTS's own Rayleigh time of the deck's (capped) moduli gives the table's fraction back
+    assert context["youngs_modulus"]["sand"] == rep["heap"]["youngs_modulus_cap"]
+    assert summary["max_rayleigh_fraction"] == pytest.approx(rep["heap"]["timestep"]["rayleigh_fraction"], rel=1e-3)
+    assert 0 < summary["max_hertz_fraction"] <= context["hertz_limit"]
+    assert 0 < summary["max_skin_fraction"] < 0.5

@@ -44,7 +44,7 @@ def synthetic_heaps(configs, cs_of, seeds=4, noise=0.02, rng_seed=0):
         for seed in range(seeds):
             cs = cs_of(c["A"], c["B"]) + rng.normal(0, noise)
             rows.append({"key": key, "seed": seed, "Cs": cs, "Cs_plan_view": cs, "timestep_s": 1e-5, "steps": 1,
-                         "wall_time_s": 1.0, "hard_particles": False, "n_inserted": 100, "apex_height": 0.01})
+                         "wall_time_s": 1.0, "particle_steps_per_s": 100.0, "hard_particles": False, "n_inserted": 100, "apex_height": 0.01})
     return pd.DataFrame(rows)
 
 

@@ -21,3 +21,4 @@ parametric:
 equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
+  sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)

@@ -21,3 +21,4 @@ parametric:
 equivalence:
   seeds: 3            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 3     # 1500-particle heaps have no slope: three times the margins, a plumbing check
+  sweep_seeds: 2       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/equivalence.yaml
 type: object
 additionalProperties: false
-required: [reference, cases, alpha, margins]
+required: [reference, cases, alpha, margins, sweeps]
 properties:
   reference:
     type: object
@@ -34,3 +34,16 @@ properties:
       scattered_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       Cs_plan_view: {type: number, exclusiveMinimum: 0}
       Cs_volume: {type: number, exclusiveMinimum: 0}
+  sweeps:
+    type: object
+    additionalProperties: false
+    required: [case, rayleigh_fraction, youngs_modulus_cap, observables]
+    properties:
+      case: {type: string}
+      rayleigh_fraction: {type: array, items: {type: number, exclusiveMinimum: 0, maximum: 1}}
+      youngs_modulus_cap: {type: array, items: {type: number, exclusiveMinimum: 0}}
+      observables:
+        type: array
+        minItems: 1
+        items: {enum: [angle_slicing_deg, angle_conefit_deg, apex_height_mm, base_radius_mm, sand_fraction_inner,
+                       sand_fraction_outer, Cs_plan_view, Cs_volume]}
