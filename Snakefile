@@ -3,6 +3,7 @@
 #
 #   snakemake --cores 2                       every study at the default scale (results/)
 #   snakemake --cores 2 --config scale=smoke  a quick preview (results/smoke/)
+#   snakemake --cores 2 equivalence           the heap shortcuts against the reference decks
 #
 # Tables users edit: decks/*.yaml (schemas in post/schemas/); deck templates: templates/;
 # analysis: post/. One rule module per study:
@@ -21,5 +22,4 @@ rule all:
         repose_outputs(),
         segregation_outputs(),
         parametric_outputs(),
-        equivalence_outputs(),
     default_target: True

@@ -12,6 +12,10 @@ reference:
   youngs_modulus_cap: null
   neighbor_bins: half_cutoff
 
+# Each candidate shortcut alone against the reference (the sweep case, every seed): which of them
+# moves what. A candidate that does not pass is left out of decks/repose.yaml.
+bisect: {rayleigh_fraction: 0.2, youngs_modulus_cap: 1.0e6}
+
 cases: [sand, mixture]    # decks/repose.yaml cases; rolling friction: the materials table's values
 alpha: 0.05               # TOST level: the 90 % interval of the paired difference lies inside the margins
 

@@ -24,7 +24,10 @@ heap:
     rayleigh_fraction: 0.2            # of the smallest particle's Rayleigh time (was 0.15)
     rayleigh_limit: 0.25              # a larger fraction fails the run
     hertz_limit: 0.125                # of the Hertz collision time at the fastest particle: at least 8 steps per collision
-  youngs_modulus_cap: 1.0e6           # Pa: heap particles stiffer than this are simulated at it (sand 1e7 -> 1e6: 3.2x larger step); null: none
+  # Pa: heap particles stiffer than this are simulated at it (1.0e6: sand 1e7 -> 1e6, a 3.2x larger
+  # step). Left out (null): capped alone, the mixture's Cs was not resolved within 0.03 of the
+  # reference at 6 seeds (results/equivalence/bisect.csv; README, equivalence study).
+  youngs_modulus_cap: null
   neighbor_bins: cutoff               # cutoff | half_cutoff (LIGGGHTS's default): bin size of the neighbour search
   insertion_clearance: 1.0e-3         # m, insertion region inside the funnel walls
   min_insert_fraction: 0.97           # fewer inserted particles than this fraction fails the run

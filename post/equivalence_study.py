@@ -1,7 +1,7 @@
 """Workflow steps of the equivalence study (rules in ``rules/equivalence.smk``).
 
     python -m post.equivalence_study heap      --scale S --variant shortcut|reference --case ID --seed K --restitution CSV... --runs DIR --out JSON
-    python -m post.equivalence_study summarize --scale S --heaps JSON... --out CSV --cost CSV --figure PNG
+    python -m post.equivalence_study summarize --scale S --heaps JSON... --out CSV --cost CSV --figure PNG [--variants V...] [--cases C...]
     python -m post.equivalence_study sweeps    --scale S --heaps JSON... --out CSV --limits CSV --figure PNG
 
 Every case and seed is run twice: with the repose table's heap block (the shortcuts) and with
@@ -50,6 +50,11 @@ def sweep_variants(tables: dict) -> list[tuple[str, str, float]]:
     return [(sweep_variant(s, v), s, v) for s in SWEPT for v in sweeps[s]]
 
 
+def bisect_variants(tables: dict) -> list[str]:
+    """Each candidate shortcut of ``decks/equivalence.yaml``'s ``bisect`` alone: the reference with one setting."""
+    return [sweep_variant(setting, value) for setting, value in tables["equivalence"]["bisect"].items()]
+
+
 def procedure(tables: dict, variant: str) -> dict:
     """The heap block of one variant: the repose table's (``shortcut``), the reference's, or the
     reference with one setting swept (``rayleigh_fraction-0.3``, ``youngs_modulus_cap-3e+05``)."""
@@ -60,10 +65,14 @@ def procedure(tables: dict, variant: str) -> dict:
         block[key] = {**block[key], **value} if isinstance(value, dict) else value
     if variant == "reference":
         return block
-    swept = {name: (setting, value) for name, setting, value in sweep_variants(tables)}
-    if variant not in swept:
-        raise ValueError(f"unknown variant {variant!r} (known: {', '.join([*VARIANTS, *swept])})")
-    setting, value = swept[variant]
+    setting = next((name for name in SWEPT if variant.startswith(f"{name}-")), None)
+    try:
+        value = float(variant[len(setting) + 1:]) if setting else None
+    except ValueError:
+        value = None
+    if value is None or not value > 0:
+        raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)}, or "
+                         f"<setting>-<value> with a setting of {', '.join(SWEPT)})")
     if setting == "rayleigh_fraction":
         step = block["timestep"]
         block["timestep"] = {**step, "rayleigh_fraction": value, "rayleigh_limit": max(step["rayleigh_limit"], value)}
@@ -110,15 +119,20 @@ def run_variant(tables: dict, variant: str, case_id: str, seed: int, restitution
             **{k: run[k] for k in COST}, **measure(run, case, seg["sand_material"], seg["cut_fraction"])}
 
 
-def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Per case and observable the paired TOST; per case the paired cost ratios."""
+def summarize(tables: dict, heap_jsons: list[str], variants: list[str] = ("shortcut",),
+              cases: list[str] | None = None) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per variant, case and observable the paired TOST against the reference; the paired cost ratios.
+
+    ``shortcuts_accepted`` is True for a variant when every one of its tests is ``equivalent``
+    (intersection-union: no multiplicity correction is needed for an all-must-pass rule).
+    """
     runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
     spec = tables["equivalence"]
     factor = tables["scale"]["equivalence"]["margin_factor"]
     rows, cost = [], []
-    for case in spec["cases"]:
+    for variant, case in ((v, c) for v in variants for c in (cases or spec["cases"])):
         ref = runs[(runs["case"] == case) & (runs["variant"] == "reference")].set_index("seed").sort_index()
-        new = runs[(runs["case"] == case) & (runs["variant"] == "shortcut")].set_index("seed").sort_index()
+        new = runs[(runs["case"] == case) & (runs["variant"] == variant)].set_index("seed").sort_index()
         seeds = ref.index.intersection(new.index)
         if len(seeds) < 2:
             raise ValueError(f"case {case!r}: {len(seeds)} seeds ran with both variants; a paired test needs 2")
@@ -129,7 +143,7 @@ def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.Dat
                 continue
             a, b = ref[observable].to_numpy(float), new[observable].to_numpy(float)
             ok = np.isfinite(a) & np.isfinite(b)
-            row = {"case": case, "observable": observable, "n_seeds": len(seeds), "n_pairs": int(ok.sum()),
+            row = {"variant": variant, "case": case, "observable": observable, "n_seeds": len(seeds), "n_pairs": int(ok.sum()),
                    "n_excluded_no_heap": int((~ok).sum())}
             margin = spec["margins"][observable] * factor
             if ok.sum() < 2:
@@ -138,7 +152,7 @@ def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.Dat
             test = stats.tost_paired(a[ok], b[ok], margin, spec["alpha"])
             rows.append({**row, **{("mean_reference" if k == "mean_a" else "mean_shortcut" if k == "mean_b" else k): v
                                    for k, v in test.to_dict().items()}})
-        entry = {"case": case, "n_seeds": len(seeds)}
+        entry = {"variant": variant, "case": case, "n_seeds": len(seeds)}
         for column in ("steps", "wall_time_s"):
             # speed-up: reference over shortcut, per seed, geometric mean
             ratio, low, high = stats.paired_ratio(new[column], ref[column])
@@ -149,8 +163,7 @@ def summarize(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.Dat
         entry["timestep_s_reference"], entry["timestep_s_shortcut"] = ref["timestep_s"].iloc[0], new["timestep_s"].iloc[0]
         cost.append(entry)
     table = pd.DataFrame(rows)
-    accepted = bool((table["verdict"] == "equivalent").all())
-    table["shortcuts_accepted"] = accepted
+    table["shortcuts_accepted"] = table.groupby("variant")["verdict"].transform(lambda v: bool((v == "equivalent").all()))
     return table, pd.DataFrame(cost)
 
 
@@ -175,7 +188,8 @@ def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame,
             a, b = ref.loc[seeds, observable].to_numpy(float), new.loc[seeds, observable].to_numpy(float)
             row = {"setting": setting, "value": value, "observable": observable, "n_pairs": len(seeds),
                    "spread_sd": spread, "n_reference": int(ref[observable].notna().sum()),
-                   "steps_mean": float(new.loc[seeds, "steps"].mean()),
+                   "steps_mean": float(new.loc[seeds, "steps"].mean()), "timestep_s": float(new["timestep_s"].iloc[0]),
+                   "timestep_reference_s": float(ref["timestep_s"].iloc[0]),
                    "speedup_steps": float(stats.paired_ratio(new.loc[seeds, "steps"], ref.loc[seeds, "steps"])[0])}
             if not (np.isfinite(a).all() and np.isfinite(b).all() and spread > 0):
                 rows.append({**row, "verdict": "no heap: not tested"})
@@ -245,8 +259,10 @@ def plot(table: pd.DataFrame, path: Path) -> None:
                     fmt="o", color=colors[row.verdict], capsize=3)
     ax.axvspan(-1, 1, color="0.9", zorder=0)
     ax.axvline(0, color="0.5", lw=0.8)
-    ax.set_yticks(y, [f"{r.case}: {r.observable} (margin {r.margin:g})" for r in tested.itertuples()], fontsize=8)
-    ax.set(xlabel="shortcut - reference, in units of the margin (90 % interval)",
+    several = tested["variant"].nunique() > 1
+    ax.set_yticks(y, [f"{r.variant + ', ' if several else ''}{r.case}: {r.observable} (margin {r.margin:g})"
+                      for r in tested.itertuples()], fontsize=8)
+    ax.set(xlabel="variant - reference, in units of the margin (90 % interval)",
            title="Heap shortcuts: paired equivalence (grey: the margins)")
     fig.savefig(path, dpi=150)
     plt.close(fig)
@@ -270,6 +286,8 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--heaps", nargs="+", required=True)
     s.add_argument("--cost", required=True)
     s.add_argument("--figure", required=True)
+    s.add_argument("--variants", nargs="+", default=["shortcut"])
+    s.add_argument("--cases", nargs="*", default=None)
     w = sub.add_parser("sweeps")
     w.add_argument("--scale", default="default")
     w.add_argument("--root", default=".")
@@ -289,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(limits, args.limits)
             write_csv(table, args.out)
         else:
-            table, cost = summarize(tables, args.heaps)
+            table, cost = summarize(tables, args.heaps, args.variants, args.cases)
             plot(table, Path(args.figure))
             write_csv(cost, args.cost)
             write_csv(table, args.out)

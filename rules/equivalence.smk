@@ -8,11 +8,19 @@ EQUIVALENCE_RUNS = f"{OUT}/equivalence/runs"
 SWEEP_CASE = EQUIVALENCE["sweeps"]["case"]
 SWEEP_SEEDS = list(range(TABLES["scale"]["equivalence"]["sweep_seeds"]))
 SWEEP_VARIANTS = [name for name, _, _ in sweep_variants(TABLES)]
+BISECT_VARIANTS = bisect_variants(TABLES)
 
 
 def equivalence_outputs():
     return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png",
-            f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png"]
+            f"{OUT}/equivalence/bisect.csv", f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png"]
+
+
+# Not part of the default target: its reference heaps are the expensive old decks (about 40 min
+# at the default scale). `snakemake --cores 2 equivalence` runs it.
+rule equivalence:
+    input:
+        equivalence_outputs(),
 
 
 rule equivalence_heap:
@@ -62,6 +70,27 @@ rule equivalence_summary:
         f"{OUT}/logs/equivalence/summary.log",
     shell:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+
+
+rule equivalence_bisect:
+    """Each physical shortcut alone against the reference, on the sweep case and every seed."""
+    output:
+        table=f"{OUT}/equivalence/bisect.csv",
+        cost=f"{OUT}/equivalence/bisect_cost.csv",
+        figure=report(f"{OUT}/equivalence/bisect.png", caption="captions/heap_shortcuts.rst", category="Equivalence"),
+    input:
+        expand(f"{OUT}/equivalence/heaps/{{variant}}/{SWEEP_CASE}/seed{{seed}}.json",
+               variant=["reference", *BISECT_VARIANTS], seed=EQUIVALENCE_SEEDS),
+    params:
+        alpha=EQUIVALENCE["alpha"],
+        margins=EQUIVALENCE["margins"],
+        factor=TABLES["scale"]["equivalence"]["margin_factor"],
+    log:
+        f"{OUT}/logs/equivalence/bisect.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --variants {BISECT_VARIANTS} --cases {SWEEP_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
 
 

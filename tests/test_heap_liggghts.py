@@ -106,7 +106,30 @@ def test_time_step_checks_are_recorded(sand_heap, tables_):
     rep, _ = tables_
     _, context, summary = sand_heap
     # LIGGGHTS's own Rayleigh time of the deck's (capped) moduli gives the table's fraction back
-    assert context["youngs_modulus"]["sand"] == rep["heap"]["youngs_modulus_cap"]
+    cap = rep["heap"]["youngs_modulus_cap"] or float("inf")
+    assert context["youngs_modulus"]["sand"] == min(cap, tables_[1]["materials"]["sand"]["youngs_modulus"])
     assert summary["max_rayleigh_fraction"] == pytest.approx(rep["heap"]["timestep"]["rayleigh_fraction"], rel=1e-3)
     assert 0 < summary["max_hertz_fraction"] <= context["hertz_limit"]
     assert 0 < summary["max_skin_fraction"] < 0.5
+
+
+def test_neighbour_bin_size_changes_no_physics(tmp_path, tables_):
+    # the same heap with LIGGGHTS's default bins and with cutoff-sized bins: the same pairs are
+    # found, so the trajectories agree until round-off (summation order) grows; the fill's first
+    # 0.05 s is compared (insertion, free fall, first contacts in the funnel)
+    rep, mats = tables_
+    case = next(c for c in rep["cases"] if c["id"] == "mixture")
+    short = dict(rep["heap"], fill=dict(rep["heap"]["fill"], max_time=0.06))
+    energies = {}
+    for bins in ("cutoff", "half_cutoff"):
+        context = heap.heap_context(case, dict(short, neighbor_bins=bins), rep["funnel"], mats, RESTITUTION, 500, seed=2)
+        with pytest.raises(liggghts.LiggghtsError, match="never settled in the funnel"):
+            heap.run_heap(tmp_path / bins, context, rep["funnel"], 0.97)
+        thermo = liggghts.parse_thermo((tmp_path / bins / "screen.txt").read_text())
+        rows = [(t, ke) for block in thermo for t, ke in zip(block["Time"], block["KinEng"]) if 0 < t <= 0.05]
+        energies[bins] = rows
+    assert "binsize" in (tmp_path / "cutoff" / "heap.in").read_text()
+    assert "binsize" not in (tmp_path / "half_cutoff" / "heap.in").read_text()
+    assert len(energies["cutoff"]) == len(energies["half_cutoff"]) >= 5
+    for (t1, ke1), (t2, ke2) in zip(energies["cutoff"], energies["half_cutoff"]):
+        assert t1 == t2 and ke1 == pytest.approx(ke2, rel=1e-6)

@@ -27,8 +27,7 @@ def smoke_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("equivalence")
     copy_project(work)
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/equivalence/heap_shortcuts.csv",
-         "--config", "scale=smoke"],
+        [sys.executable, "-m", "snakemake", "--cores", "2", "equivalence", "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -58,16 +57,22 @@ def test_variants_ran_different_decks_on_the_same_packings(smoke_run):
     new = (runs / "shortcut/sand/n1500/rf-sand0.7000/seed0/heap.in").read_text()
     seeds = lambda deck: [line.split()[5] for line in deck.splitlines() if "insert/pack seed" in line]  # noqa: E731
     assert seeds(ref) == seeds(new)  # the same seed, the same packing
-    assert "youngsModulus peratomtype 10000000.0" in ref and "youngsModulus peratomtype 1000000.0" in new
+    tables = config.load_tables(smoke_run, "smoke")
+    heap = tables["repose"]["heap"]
+    step = lambda deck: float(next(line.split()[1] for line in deck.splitlines() if line.startswith("timestep")))  # noqa: E731
+    assert step(new) / step(ref) == pytest.approx(
+        heap["timestep"]["rayleigh_fraction"] / tables["equivalence"]["reference"]["timestep"]["rayleigh_fraction"], rel=1e-9)
     assert "binsize" in new and "binsize" not in ref
 
 
 def test_shortcuts_save_steps(smoke_run):
+    tables = config.load_tables(smoke_run, "smoke")
     cost = pd.read_csv(smoke_run / "results/smoke/equivalence/heap_shortcuts_cost.csv")
-    # a 4.2x larger step (modulus cap 3.2x, Rayleigh fraction 0.2/0.15); settling time unchanged within 20 %
-    assert (cost["speedup_steps"] > 3.0).all(), cost
-    assert (cost["timestep_s_shortcut"] / cost["timestep_s_reference"]).to_numpy() == pytest.approx(
-        np.sqrt(10.0) * 0.2 / 0.15, rel=1e-6)
+    step_ratio = (cost["timestep_s_shortcut"] / cost["timestep_s_reference"]).to_numpy()
+    # the steps fall with the time step: the settling time is unchanged within 15 %
+    assert (cost["speedup_steps"].to_numpy() > 0.85 * step_ratio).all(), cost
+    assert (cost["speedup_steps"].to_numpy() < 1.15 * step_ratio).all(), cost
+    assert (step_ratio > 1.2).all()
 
 
 def test_one_rank_heap_matches_the_two_rank_heaps(smoke_run, tmp_path):
@@ -91,3 +96,39 @@ def test_one_rank_heap_matches_the_two_rank_heaps(smoke_run, tmp_path):
     n = len(angles)
     half = sps.t.ppf(0.975, n - 1) * angles.std(ddof=1) * np.sqrt(1 + 1 / n)
     assert abs(one["angle_slicing_deg"] - angles.mean()) <= half, (one["angle_slicing_deg"], angles)
+
+
+def test_sweeps_cover_every_value_with_the_intended_time_step(smoke_run):
+    tables = config.load_tables(smoke_run, "smoke")
+    sweeps = tables["equivalence"]["sweeps"]
+    table = pd.read_csv(smoke_run / "results/smoke/equivalence/sweeps.csv")
+    limits = pd.read_csv(smoke_run / "results/smoke/equivalence/sweep_limits.csv").set_index("setting")
+    assert set(limits.index) == {"rayleigh_fraction", "youngs_modulus_cap"}
+    reference = tables["equivalence"]["reference"]["timestep"]["rayleigh_fraction"]
+    mats = tables["materials"]["materials"]
+
+    def rayleigh(cap):  # the mixture's smallest Rayleigh time over its materials, per unit radius
+        return min(np.sqrt(mats[m]["density"] * 2 * (1 + mats[m]["poisson_ratio"]) / min(mats[m]["youngs_modulus"], cap))
+                   / (0.1631 * mats[m]["poisson_ratio"] + 0.8766) for m in ("sand", "rubber"))
+    for setting in ("rayleigh_fraction", "youngs_modulus_cap"):
+        sub = table[table["setting"] == setting]
+        assert sorted(set(sub["value"])) == sorted(sweeps[setting])
+        assert set(sub["observable"]) == set(sweeps["observables"])
+        ratio = sub["timestep_s"] / sub["timestep_reference_s"]
+        expected = (sub["value"] / reference if setting == "rayleigh_fraction"
+                    else sub["value"].map(rayleigh) / rayleigh(np.inf))
+        assert ratio.to_numpy() == pytest.approx(expected.to_numpy(), rel=1e-6)
+        # "holds" never comes back once lost: the limit is the last value of an unbroken run
+        for observable, obs in sub.groupby("observable"):
+            holds = obs.set_index("value").loc[sweeps[setting], "holds"].astype(bool).tolist()
+            assert holds == sorted(holds, reverse=True)
+    assert (smoke_run / "results/smoke/equivalence/sweeps.png").stat().st_size > 10_000
+
+
+def test_bisect_tests_each_physical_shortcut_alone(smoke_run):
+    tables = config.load_tables(smoke_run, "smoke")
+    table = pd.read_csv(smoke_run / "results/smoke/equivalence/bisect.csv")
+    assert set(table["variant"]) == {f"{k}-{v:g}" for k, v in tables["equivalence"]["bisect"].items()}
+    assert set(table["case"]) == {tables["equivalence"]["sweeps"]["case"]}
+    accepted = table.groupby("variant")["shortcuts_accepted"].first()
+    assert (accepted == table.groupby("variant")["verdict"].agg(lambda v: (v == "equivalent").all())).all()

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/equivalence.yaml
 type: object
 additionalProperties: false
-required: [reference, cases, alpha, margins, sweeps]
+required: [reference, bisect, cases, alpha, margins, sweeps]
 properties:
   reference:
     type: object
@@ -18,6 +18,13 @@ properties:
           hertz_limit: {type: number, exclusiveMinimum: 0, maximum: 1}
       youngs_modulus_cap: {type: ["number", "null"], exclusiveMinimum: 0}
       neighbor_bins: {enum: [cutoff, half_cutoff]}
+  bisect:
+    type: object
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      youngs_modulus_cap: {type: number, exclusiveMinimum: 0}
   cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5}
   margins:
