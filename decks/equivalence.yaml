@@ -14,7 +14,7 @@ reference:
 
 # Each candidate shortcut alone against the reference (the sweep case, every seed): which of them
 # moves what. A candidate that does not pass is left out of decks/repose.yaml.
-bisect: {rayleigh_fraction: 0.2, youngs_modulus_cap: 1.0e6}
+bisect: {rayleigh_fraction: 0.2, youngs_modulus_cap: 1.0e6}   # both left out of decks/repose.yaml (README)
 
 cases: [sand, mixture]    # decks/repose.yaml cases; rolling friction: the materials table's values
 alpha: 0.05               # TOST level: the 90 % interval of the paired difference lies inside the margins

@@ -21,8 +21,10 @@ heap:
   # Cost shortcuts, each accepted by the paired equivalence study (decks/equivalence.yaml, whose
   # reference undoes them; results/equivalence/heap_shortcuts.csv):
   timestep:
-    rayleigh_fraction: 0.2            # of the smallest particle's Rayleigh time (was 0.15)
-    rayleigh_limit: 0.25              # a larger fraction fails the run
+    # of the smallest particle's Rayleigh time. 0.2 was tested and left out: with it, 3 of the 14
+    # paired tests were not resolved at 6 seeds (results/equivalence/heap_shortcuts.csv; README).
+    rayleigh_fraction: 0.15
+    rayleigh_limit: 0.2               # a larger fraction fails the run
     hertz_limit: 0.125                # of the Hertz collision time at the fastest particle: at least 8 steps per collision
   # Pa: heap particles stiffer than this are simulated at it (1.0e6: sand 1e7 -> 1e6, a 3.2x larger
   # step). Left out (null): capped alone, the mixture's Cs was not resolved within 0.03 of the
