@@ -3,9 +3,8 @@
     python benchmarks/bench_shortcuts.py [--case sand] [--particles 6000] [--seeds 1] [--scale default]
 
 Runs the same heaps (same seeds, same packings) with the reference decks of
-``decks/equivalence.yaml``, with each of the repose table's shortcuts alone (time step, modulus
-cap, neighbour bins) and with all of them (the decks the studies use), 1-rank heaps two at a
-time, and prints per variant the LIGGGHTS steps, time step, wall time, particle-steps per second,
+``decks/equivalence.yaml``, with each candidate shortcut alone (its ``bisect`` entries and the
+cutoff-sized neighbour bins) and with the decks the studies use, 1-rank heaps two at a time, and prints per variant the LIGGGHTS steps, time step, wall time, particle-steps per second,
 the share of pair, neighbour and other (walls, fixes) time, and the speed-ups over the reference
 measured in this one run. Prints figures; asserts nothing. Whether the heaps stay the same is
 the equivalence study's job (``results/equivalence/heap_shortcuts.csv``), not this benchmark's.
@@ -25,20 +24,16 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from post import config, heap  # noqa: E402
-from post.equivalence_study import procedure  # noqa: E402
-
-SHORTCUTS = {"timestep": "time step", "youngs_modulus_cap": "modulus cap", "neighbor_bins": "neighbour bins"}
-
+from post.equivalence_study import bisect_variants, procedure  # noqa: E402
 
 def variants(tables: dict) -> dict[str, dict]:
+    """Reference, each candidate of ``decks/equivalence.yaml``'s bisect alone, the bins alone, the studies' decks."""
     reference = procedure(tables, "reference")
-    shortcut = procedure(tables, "shortcut")
     out = {"reference": reference}
-    for key, label in SHORTCUTS.items():
-        block = copy.deepcopy(reference)
-        block[key] = copy.deepcopy(shortcut[key])
-        out[f"{label} only"] = block
-    out["all shortcuts (the studies' decks)"] = shortcut
+    for name in bisect_variants(tables):
+        out[f"{name} alone"] = procedure(tables, name)
+    out["cutoff bins alone"] = {**copy.deepcopy(reference), "neighbor_bins": "cutoff"}
+    out["the studies' decks"] = procedure(tables, "shortcut")
     return out
 
 
