@@ -90,8 +90,11 @@ def test_one_rank_heap_matches_the_two_rank_heaps(smoke_run, tmp_path):
     rolled_two = round(two[0]["rolled_off_fraction"] * two[0]["n_inserted"])
     assert one["n_on_base"] == one["n_inserted"] - one["n_rolled_off"]
     assert abs(one["n_rolled_off"] - rolled_two) <= tables["equivalence"]["margins"]["rolled_off_fraction"] * one["n_inserted"]
-    # the 1-rank angle lies in the 95 % prediction interval of the 2-rank seeds
-    angles = np.array([r["angle_slicing_deg"] for r in two])
+    # the 1-rank angle lies in the 95 % prediction interval of the 2-rank heaps; three seeds estimate
+    # a spread poorly, so the reference variant's 2-rank heaps of the same case and scale join them
+    reference = [json.loads(p.read_text()) for p in
+                 sorted((smoke_run / "results/smoke/equivalence/heaps/reference/mixture").glob("seed*.json"))]
+    angles = np.array([r["angle_slicing_deg"] for r in two + reference])
     n = len(angles)
     half = sps.t.ppf(0.975, n - 1) * angles.std(ddof=1) * np.sqrt(1 + 1 / n)
     assert abs(one["angle_slicing_deg"] - angles.mean()) <= half, (one["angle_slicing_deg"], angles)
