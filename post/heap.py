@@ -77,7 +77,7 @@ def heap_context(
     cap = heap.get("youngs_modulus_cap")
     if cap is not None:
         # a numerical shortcut, not a material property: the time step grows as E^-1/2
-        # (decks/repose.yaml; accepted by the equivalence study, results/equivalence/)
+        # (decks/repose.yaml; tested by the equivalence study, not accepted at 1e6 Pa)
         for m in particle_types:
             mats[m]["youngs_modulus"] = min(mats[m]["youngs_modulus"], cap)
     props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
