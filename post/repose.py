@@ -1,4 +1,4 @@
-"""Angle of repose of a settled heap of spheres, by two independent methods.
+"""Angle of repose of a settled heap of spheres, by three methods.
 
 Input everywhere: particle centres ``positions`` (N, 3) and ``radii`` (N,) in
 metres of a heap resting on a horizontal base at ``z = base_z``, poured from a
@@ -90,8 +90,8 @@ parameters of :func:`slicing_angle` and :func:`measure_repose`:
   cut particles is truncated by the base, and every rule reads about
   +0.6 degree steep.
 
-Cone fit (an independent check)
--------------------------------
+Cone fit (an independent check on the same band)
+-------------------------------------------------
 The top surface of the heap is sampled by the highest particle top (z + r) in
 bins of ``bin_width`` (one mean diameter) along the distance from the axis and
 of about the same arc length around it.  Every bin then covers about the same
@@ -99,16 +99,55 @@ area and draws its highest particle from about as many surface particles at
 every radius.  With whole annuli, the outer annuli would sample more
 particles and their maximum would sit higher, which flattens the fit.  The
 median of these surface heights in each annulus is the profile.  Annuli whose
-profile height lies between 20 % and 80 % of the apex height above the base
-(``fit_range``) are kept, which drops the tip and the toe.  A straight line
+profile height lies in the band of the slicing planes (from the lower plane to
+80 % of the apex; ``fit_range=None``, the default) are kept, so that the two
+methods read the same part of the flank and a difference between them says
+something about the flank, not about the band.  ``fit_range=(0.2, 0.8)``
+(fractions of the apex height) keeps the band of earlier versions, which drops
+the toe.  A straight line
 ``z_top = intercept + slope * d`` is fitted by least squares to their surface
 particles, and ``angle = atan(-slope)``.  The residuals are returned; their
 rms is about one radius on a heap that is rough by +-1 radius.
 
-The two methods disagree when the flank is not straight.  A gentle toe, for
-example, pushes the foot out and flattens the slicing angle but not the cone
-fit.  ``methods_disagree`` is set beyond ``disagreement_threshold_deg``
-(1.5 degrees).
+On the same band the two methods disagree when the flank inside the band is
+not straight (the slicing angle is a chord between two heights, the cone fit a
+least-squares slope over all of them) or when one of them is noisy.
+``methods_disagree`` is set beyond ``disagreement_threshold_deg`` (1.5
+degrees).
+
+The laboratory's reading (the paper's experiment)
+-------------------------------------------------
+The experiment recorded "the height and diameter at two directions" of each
+heap: ``tan(angle) = 2 H / D``.  :func:`ruler_reading` reads a heap the way a
+person with a ruler would:
+
+* the height H is the apex (see above) above the base;
+* a diameter is the width of the heap's outline along a line through the
+  funnel axis (directions 0 and 90 degrees, ``lab_directions_deg``), D their
+  mean.  The outline is the silhouette of the connected heap projected on the
+  base (scattered particles are not part of it); along each half-line from
+  the axis it ends at the first gap between particle silhouettes wider than
+  ``lab_gap`` (one mean particle diameter), so that a lone grain beyond the
+  toe does not count, as the eye does not count it.
+
+H includes the tip and D the whole toe, while slicing reads a chord between
+a plane just above the base and one at 80 % of the apex: a rounded tip
+flattens the laboratory angle against slicing, a toe under a sharp tip can
+steepen it (the chord from the apex to the foot includes the steep top that
+slicing leaves out).  ``tests/test_repose_operators.py`` derives each
+operator's reading from a heap's known surface and checks all three.  The
+laboratory angle is the operator to compare with a measured value obtained
+with a ruler.
+
+A heap without a slope
+----------------------
+A layer of particles has a height and a base but no flank to measure.  A heap
+has no slope (``no_slope``) when it has fewer than ``min_heap_particles``
+connected particles at the axis, when its height H is less than
+``min_layers`` (3) mean particle diameters, when its laboratory angle is
+below ``min_angle_deg`` (5 degrees), or when the slicing planes or the cone
+fit find no flank between them (a plateau).  Its angles are NaN (null in JSON) and
+``no_slope_reason`` says why; no angle of such a heap may enter a mean.
 
 Scattered particles
 -------------------
@@ -123,9 +162,11 @@ Command line::
 
     python -m post.repose DUMP [--center X Y] [--base-z Z] [--json] [--plot OUT.png]
 
-It prints both angles, or with ``--json`` the scalars of
-:meth:`ReposeResult.to_dict`.  Bad input gives a one-line message on stderr
-and exit status 1.
+It prints the three angles, or with ``--json`` the scalars of
+:meth:`ReposeResult.to_dict` (``angle_slicing_deg``, ``angle_conefit_deg``,
+``angle_lab_deg``, ``angle_slicing_c2max_deg`` and the geometry).  A heap
+without a slope prints a flagged result (``no_slope: true``, angles null).
+Bad input gives a one-line message on stderr and exit status 1.
 """
 
 from __future__ import annotations
@@ -152,6 +193,8 @@ __all__ = [
     "pick_circle",
     "slicing_angle",
     "cone_fit_angle",
+    "LabReading",
+    "ruler_reading",
     "measure_repose",
     "plot_slicing",
     "main",
@@ -505,13 +548,15 @@ def cone_fit_angle(
     apex_rank=3,
     bin_width=None,
     fit_range=(0.2, 0.8),
+    fit_band=None,
 ) -> ConeFit:
     """Angle of repose from a straight line fitted to the heap's top surface.
 
     ``positions`` (N, 3) and ``radii`` (N,) in m, the heap only.  ``bin_width``
-    (m, default one mean diameter) sets the annuli and sectors;
-    ``fit_range`` the window of profile heights kept, as fractions of the apex
-    height above ``base_z``.  See the module docstring.
+    (m, default one mean diameter) sets the annuli and sectors.  The window
+    of profile heights kept is ``fit_band`` (absolute z_min, z_max in m) if
+    given, else ``fit_range`` (fractions of the apex height above
+    ``base_z``).  See the module docstring.
     """
     positions, radii = _check_particles(positions, radii)
     mean_radius = float(np.mean(radii))
@@ -538,14 +583,18 @@ def cone_fit_angle(
     rings = np.unique(surface_ring)
     profile_radii = np.array([np.median(d[surface[surface_ring == k]]) for k in rings])
     profile_heights = np.array([np.median(tops[surface[surface_ring == k]]) for k in rings])
-    lo, hi = fit_range
-    z_min = base_z + float(lo) * (apex_z - base_z)
-    z_max = base_z + float(hi) * (apex_z - base_z)
+    if fit_band is not None:
+        z_min, z_max = (float(z) for z in fit_band)
+    else:
+        lo, hi = fit_range
+        z_min = base_z + float(lo) * (apex_z - base_z)
+        z_max = base_z + float(hi) * (apex_z - base_z)
     kept_rings = rings[(profile_heights >= z_min) & (profile_heights <= z_max)]
     used = surface[np.isin(surface_ring, kept_rings)]
     if len(kept_rings) < 2 or len(used) < 3:
         raise ValueError(
-            f"too few surface annuli between {lo:.0%} and {hi:.0%} of the apex height for a cone fit"
+            f"too few surface annuli between z = {(z_min - base_z) * 1e3:.2f} and {(z_max - base_z) * 1e3:.2f} mm "
+            "above the base for a cone fit"
         )
     x, y = d[used], tops[used]
     design = np.column_stack([np.ones_like(x), x])
@@ -564,22 +613,108 @@ def cone_fit_angle(
     )
 
 
+# --------------------------------------------------------------------------- laboratory
+
+
+@dataclass(frozen=True)
+class LabReading:
+    """The laboratory's reading of a heap; lengths in m, angle in degrees.
+
+    ``height`` is H (apex above the base), ``diameters`` (K,) the outline's
+    widths along the K directions ``directions_deg``, ``diameter`` their mean
+    D, and ``tan(angle_deg) = 2 H / D``.
+    """
+
+    angle_deg: float
+    height: float
+    diameter: float
+    diameters: np.ndarray
+    directions_deg: tuple[float, ...]
+    gap: float
+
+
+def outline_reach(positions, radii, center, direction_deg, gap) -> float:
+    """Distance (m) from the axis to where the heap's outline ends along one half-line.
+
+    The particles' silhouettes on the base (discs of their radius) that the
+    half-line from ``center`` at ``direction_deg`` (degrees from +x) crosses
+    form intervals along it; the outline runs from the axis outwards until
+    the first gap between intervals wider than ``gap`` (m).  0 when no
+    silhouette covers the axis itself or starts within ``gap`` of it.
+    """
+    positions, radii = _check_particles(positions, radii)
+    angle = math.radians(float(direction_deg))
+    u = np.array([math.cos(angle), math.sin(angle)])
+    rel = positions[:, :2] - np.asarray(center, dtype=np.float64)
+    along = rel @ u
+    across = rel @ np.array([-u[1], u[0]])
+    crossed = np.abs(across) < radii
+    half = np.sqrt(radii[crossed] ** 2 - across[crossed] ** 2)
+    start, end = along[crossed] - half, along[crossed] + half
+    ahead = end > 0
+    order = np.argsort(start[ahead])
+    reach = 0.0
+    for s, e in zip(start[ahead][order], end[ahead][order]):
+        if s > reach + gap:
+            break
+        reach = max(reach, float(e))
+    return reach
+
+
+def ruler_reading(
+    positions, radii, center=(0.0, 0.0), base_z=0.0, *, apex_z=None, apex_radius=None, apex_rank=3,
+    directions_deg=(0.0, 90.0), gap=None,
+) -> LabReading:
+    """Angle of repose as the laboratory read it: ``atan(2 H / D)`` (see the module docstring).
+
+    ``positions`` (N, 3), ``radii`` (N,) in m, the connected heap only.  Each
+    diameter along a direction is the outline's reach on both half-lines
+    (:func:`outline_reach`); ``gap`` (m) defaults to one mean diameter.
+    """
+    positions, radii = _check_particles(positions, radii)
+    if apex_z is None:
+        apex_z = apex_height(positions, radii, center, apex_radius, apex_rank)
+    gap = 2.0 * float(np.mean(radii)) if gap is None else float(gap)
+    diameters = np.array([
+        outline_reach(positions, radii, center, a, gap) + outline_reach(positions, radii, center, a + 180.0, gap)
+        for a in directions_deg
+    ])
+    height = float(apex_z) - float(base_z)
+    diameter = float(np.mean(diameters))
+    if not diameter > 0:
+        raise ValueError("the heap's outline does not cover the funnel axis")
+    return LabReading(
+        angle_deg=math.degrees(math.atan2(2.0 * height, diameter)),
+        height=height,
+        diameter=diameter,
+        diameters=diameters,
+        directions_deg=tuple(float(a) for a in directions_deg),
+        gap=gap,
+    )
+
+
 # --------------------------------------------------------------------------- both
 
 
 @dataclass(frozen=True)
 class ReposeResult:
-    """Angle of repose by both methods for one heap; lengths in m, angles in degrees.
+    """Angle of repose by the three methods for one heap; lengths in m, angles in degrees.
 
     ``slicing`` holds the planes, chosen circles, circle radii and counts
     (frequencies via ``slicing.frequency_lower/upper``); ``cone_fit`` the
-    fitted line and residuals.  ``n_heap``/``n_scattered`` are the particle
-    counts from :func:`split_heap`; ``methods_disagree`` is set when the two
-    angles differ by more than ``disagreement_threshold_deg``.
+    fitted line and residuals; ``lab`` the laboratory's height and diameters;
+    ``angle_slicing_c2max_deg`` the slicing angle by the paper's own circle
+    rule (``max_c2``).  ``n_heap``/``n_scattered`` are the particle counts from
+    :func:`split_heap`; ``methods_disagree`` is set when the slicing and
+    cone-fit angles, measured on the same band, differ by more than
+    ``disagreement_threshold_deg``.  A heap without a slope has ``no_slope``
+    set, every angle NaN and ``slicing``/``cone_fit`` None.
     """
 
     angle_slicing_deg: float
     angle_conefit_deg: float
+    angle_lab_deg: float
+    angle_slicing_c2max_deg: float
     apex_z: float
     base_z: float
     center: tuple[float, float]
@@ -587,38 +722,51 @@ class ReposeResult:
     n_scattered: int
     methods_disagree: bool
     disagreement_threshold_deg: float
-    slicing: SlicingMeasurement
-    cone_fit: ConeFit
+    slicing: SlicingMeasurement | None
+    cone_fit: ConeFit | None
+    lab: LabReading | None
+    no_slope: bool = False
+    no_slope_reason: str = ""
 
     def to_dict(self) -> dict:
-        """Scalar summary, JSON-serialisable (metres, degrees)."""
-        s, c = self.slicing, self.cone_fit
-        return {
-            "angle_slicing_deg": self.angle_slicing_deg,
-            "angle_conefit_deg": self.angle_conefit_deg,
+        """Scalar summary, JSON-serialisable (metres, degrees; NaN as None)."""
+
+        def num(x):
+            return None if x is None or not math.isfinite(x) else float(x)
+
+        s, c, lab = self.slicing, self.cone_fit, self.lab
+        out = {
+            "no_slope": self.no_slope,
+            "no_slope_reason": self.no_slope_reason,
+            "angle_slicing_deg": num(self.angle_slicing_deg),
+            "angle_conefit_deg": num(self.angle_conefit_deg),
+            "angle_lab_deg": num(self.angle_lab_deg),
+            "angle_slicing_c2max_deg": num(self.angle_slicing_c2max_deg),
             "methods_disagree": self.methods_disagree,
             "disagreement_threshold_deg": self.disagreement_threshold_deg,
-            "apex_z": self.apex_z,
-            "apex_height": self.apex_z - self.base_z,
+            "apex_z": num(self.apex_z),
+            "apex_height": num(self.apex_z - self.base_z),
             "base_z": self.base_z,
             "center": list(self.center),
-            "z_lower": s.z_lower,
-            "z_upper": s.z_upper,
-            "r_lower": s.r_lower,
-            "r_upper": s.r_upper,
-            "circle_id_lower": s.circle_id_lower,
-            "circle_id_upper": s.circle_id_upper,
-            "circle_step": float(s.circle_radii[0]),
-            "circle_rule": s.circle_rule,
-            "conefit_slope": c.slope,
-            "conefit_intercept": c.intercept,
-            "conefit_z_min": c.z_min,
-            "conefit_z_max": c.z_max,
-            "conefit_rms_residual": c.rms_residual,
-            "conefit_n_surface": int(len(c.radii)),
+            "lab_height": num(lab.height) if lab else None,
+            "lab_diameter": num(lab.diameter) if lab else None,
+            "lab_diameters": [float(d) for d in lab.diameters] if lab else None,
             "n_heap": self.n_heap,
             "n_scattered": self.n_scattered,
         }
+        if s is not None:
+            out.update({
+                "z_lower": s.z_lower, "z_upper": s.z_upper, "r_lower": s.r_lower, "r_upper": s.r_upper,
+                "circle_id_lower": s.circle_id_lower, "circle_id_upper": s.circle_id_upper,
+                "circle_step": float(s.circle_radii[0]), "circle_rule": s.circle_rule,
+            })
+        if c is not None:
+            out.update({
+                "conefit_slope": c.slope, "conefit_intercept": c.intercept, "conefit_z_min": c.z_min,
+                "conefit_z_max": c.z_max, "conefit_rms_residual": c.rms_residual,
+                "conefit_n_surface": int(len(c.radii)),
+            })
+        return out
 
 
 def measure_repose(
@@ -636,45 +784,69 @@ def measure_repose(
     circle_rule="edge",
     edge_fraction=0.5,
     bin_width=None,
-    fit_range=(0.2, 0.8),
+    fit_range=None,
+    lab_directions_deg=(0.0, 90.0),
+    lab_gap=None,
     disagreement_threshold_deg=1.5,
     min_heap_particles=10,
+    min_layers=3.0,
+    min_angle_deg=5.0,
 ) -> ReposeResult:
-    """Split off scattered particles, then measure the angle by both methods.
+    """Split off scattered particles, then measure the angle by the three methods.
 
     ``positions`` (N, 3) and ``radii`` (N,) in m; ``center`` (m) the funnel
     axis; ``base_z`` (m) the base.  Keyword parameters are those of
-    :func:`split_heap`, :func:`slicing_angle` and :func:`cone_fit_angle`.
+    :func:`split_heap`, :func:`slicing_angle`, :func:`cone_fit_angle`
+    (``fit_range=None``: the slicing planes' band) and :func:`ruler_reading`;
+    ``min_heap_particles``, ``min_layers`` (mean diameters of height) and
+    ``min_angle_deg`` (laboratory angle) define a heap with a slope.
     """
+    if circle_rule not in CIRCLE_RULES:
+        raise ValueError(f"circle_rule: expected one of {CIRCLE_RULES}, got {circle_rule!r}")
     positions, radii = _check_particles(positions, radii)
     center = (float(center[0]), float(center[1]))
     base_z = float(base_z)
+    threshold = float(disagreement_threshold_deg)
     heap = split_heap(positions, radii, center, base_z, contact_gap)
     n_heap = int(np.count_nonzero(heap))
-    if n_heap < min_heap_particles:
-        raise ValueError(
-            f"no heap: only {n_heap} connected particle(s) at the funnel axis "
-            f"({len(heap) - n_heap} scattered), fewer than {min_heap_particles}"
-        )
     p, r = positions[heap], radii[heap]
+
+    def flat(reason, apex_z=math.nan, lab=None):
+        return ReposeResult(
+            angle_slicing_deg=math.nan, angle_conefit_deg=math.nan, angle_lab_deg=math.nan,
+            angle_slicing_c2max_deg=math.nan, apex_z=float(apex_z), base_z=base_z, center=center,
+            n_heap=n_heap, n_scattered=int(len(heap) - n_heap), methods_disagree=False,
+            disagreement_threshold_deg=threshold, slicing=None, cone_fit=None, lab=lab,
+            no_slope=True, no_slope_reason=reason,
+        )
+
+    if n_heap < min_heap_particles:
+        return flat(f"only {n_heap} connected particle(s) at the funnel axis "
+                    f"({len(heap) - n_heap} scattered), fewer than {min_heap_particles}")
     apex_z = apex_height(p, r, center, apex_radius, apex_rank)
-    slicing = slicing_angle(
-        p,
-        r,
-        center,
-        base_z,
-        apex_z=apex_z,
-        upper_fraction=upper_fraction,
-        lower_offset=lower_offset,
-        circle_step=circle_step,
-        circle_rule=circle_rule,
-        edge_fraction=edge_fraction,
-    )
-    cone_fit = cone_fit_angle(p, r, center, base_z, apex_z=apex_z, bin_width=bin_width, fit_range=fit_range)
-    threshold = float(disagreement_threshold_deg)
+    lab = ruler_reading(p, r, center, base_z, apex_z=apex_z, directions_deg=lab_directions_deg, gap=lab_gap)
+    diameter = 2.0 * float(np.mean(r))
+    if lab.height < min_layers * diameter:
+        return flat(f"height {lab.height * 1e3:.2f} mm is less than {min_layers:g} particle diameters "
+                    f"({min_layers * diameter * 1e3:.2f} mm)", apex_z, lab)
+    if lab.angle_deg < min_angle_deg:
+        return flat(f"height over radius {2 * lab.height / lab.diameter:.3f} gives {lab.angle_deg:.2f} deg, "
+                    f"below {min_angle_deg:g} deg", apex_z, lab)
+    planes = dict(apex_z=apex_z, upper_fraction=upper_fraction, lower_offset=lower_offset,
+                  circle_step=circle_step, edge_fraction=edge_fraction)
+    try:
+        slicing = slicing_angle(p, r, center, base_z, circle_rule=circle_rule, **planes)
+        paper_rule = slicing if circle_rule == "max_c2" else slicing_angle(p, r, center, base_z, circle_rule="max_c2", **planes)
+        band = (slicing.z_lower, slicing.z_upper) if fit_range is None else None
+        cone_fit = cone_fit_angle(p, r, center, base_z, apex_z=apex_z, bin_width=bin_width,
+                                  fit_range=fit_range or (0.2, 0.8), fit_band=band)
+    except ValueError as err:  # a plateau: height and width, but no flank between the planes
+        return flat(f"no flank to measure: {err}", apex_z, lab)
     return ReposeResult(
         angle_slicing_deg=slicing.angle_deg,
         angle_conefit_deg=cone_fit.angle_deg,
+        angle_lab_deg=lab.angle_deg,
+        angle_slicing_c2max_deg=paper_rule.angle_deg,
         apex_z=apex_z,
         base_z=base_z,
         center=center,
@@ -684,6 +856,7 @@ def measure_repose(
         disagreement_threshold_deg=threshold,
         slicing=slicing,
         cone_fit=cone_fit,
+        lab=lab,
     )
 
 
@@ -698,12 +871,14 @@ def plot_slicing(result: ReposeResult, path) -> Path:
     profile (mm), the surface particles used by the cone fit, the fitted line,
     the two planes and the slicing line.
     """
+    if result.no_slope:
+        raise ValueError(f"no slope to plot: {result.no_slope_reason}")
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    s, c = result.slicing, result.cone_fit
+    s, c, lab = result.slicing, result.cone_fit, result.lab
     mm = 1e3
     ids = np.arange(1, len(s.circle_radii) + 1)
     fig, (ax, ax_profile) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
@@ -756,10 +931,18 @@ def plot_slicing(result: ReposeResult, path) -> Path:
         lw=1.2,
         label=f"slicing: {result.angle_slicing_deg:.2f} deg",
     )
+    ax_profile.plot(
+        [0.0, 0.5 * lab.diameter * mm],
+        [lab.height * mm, 0.0],
+        "--",
+        color="tab:orange",
+        lw=1.0,
+        label=f"laboratory (2H/D): {result.angle_lab_deg:.2f} deg",
+    )
     for _, _, _, _, z, colour in planes:
         ax_profile.axhline((z - z0) * mm, color=colour, lw=0.8, ls=":")
     ax_profile.axhspan((c.z_min - z0) * mm, (c.z_max - z0) * mm, color="tab:green", alpha=0.06)
-    ax_profile.set_xlim(0, max(s.r_lower, c.profile_radii.max()) * mm * 1.05)
+    ax_profile.set_xlim(0, max(s.r_lower, c.profile_radii.max(), 0.5 * lab.diameter) * mm * 1.05)
     ax_profile.set_ylim(0, (result.apex_z - z0) * mm * 1.1)
     ax_profile.set_xlabel("distance from the funnel axis (mm)")
     ax_profile.set_ylabel("height above the base (mm)")
@@ -796,21 +979,27 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _report(dump, result: ReposeResult) -> str:
-    s, c = result.slicing, result.cone_fit
+    s, c, lab = result.slicing, result.cone_fit, result.lab
     mm = 1e3
+    head = f"{dump}: {result.n_heap} heap particles, {result.n_scattered} scattered"
+    if result.no_slope:
+        return f"{head}\nNO SLOPE: {result.no_slope_reason}; no angle of repose"
 
     def plane(name, z, radius, circle):
         return f"{name} plane z = {(z - result.base_z) * mm:.2f} mm, R = {radius * mm:.2f} mm, circle {circle}"
 
     lines = [
-        f"{dump}: {result.n_heap} heap particles, {result.n_scattered} scattered",
+        head,
         f"angle of repose, circle slicing: {result.angle_slicing_deg:.2f} deg  "
         f"({plane('lower', s.z_lower, s.r_lower, s.circle_id_lower)}; "
         f"{plane('upper', s.z_upper, s.r_upper, s.circle_id_upper)})",
+        f"  with the paper's circle rule (max C2): {result.angle_slicing_c2max_deg:.2f} deg",
         f"angle of repose, cone fit:       {result.angle_conefit_deg:.2f} deg  "
         f"({len(c.radii)} surface particles, rms residual {c.rms_residual * mm:.2f} mm)",
+        f"angle of repose, laboratory:     {result.angle_lab_deg:.2f} deg  "
+        f"(H = {lab.height * mm:.2f} mm, D = {' / '.join(f'{d * mm:.1f}' for d in lab.diameters)} mm)",
         f"apex height {(result.apex_z - result.base_z) * mm:.2f} mm"
-        + ("; METHODS DISAGREE" if result.methods_disagree else ""),
+        + ("; SLICING AND CONE FIT DISAGREE" if result.methods_disagree else ""),
     ]
     return "\n".join(lines)
 
@@ -821,7 +1010,7 @@ def main(argv=None) -> int:
     try:
         positions, radii, _ = read_dump(args.dump)
         result = measure_repose(positions, radii, tuple(args.center), args.base_z)
-        if args.plot:
+        if args.plot and not result.no_slope:
             plot_slicing(result, args.plot)
     except (OSError, ValueError) as error:
         message = str(error)

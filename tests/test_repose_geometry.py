@@ -91,6 +91,27 @@ def _body(positions, radii, gap=0.25 * SIZES.mean()):
     return reached
 
 
+def heap_surface(d, angle_deg, base_radius=0.040, *, truncate_at=None, toe=None, tip=None):
+    """Height (m) of the synthetic heap's surface of particle centres at distance ``d`` (m) from the axis.
+
+    A cone of ``angle_deg`` reaching the base at ``base_radius``; ``tip`` (m)
+    rounds the apex into the hyperbola ``(R - sqrt(d**2 + tip**2)) tan(angle)``
+    (the cone far from the axis, lower by about ``tip * tan(angle)`` on it);
+    ``toe`` (angle_deg, height_m) a gentler cone that takes over near the base;
+    ``truncate_at`` cuts the cone flat at this fraction of its height.
+    """
+    tan = math.tan(math.radians(angle_deg))
+    flank = np.hypot(d, tip) if tip else np.asarray(d, dtype=float)
+    z = (base_radius - flank) * tan
+    if toe is not None:
+        toe_tan = math.tan(math.radians(toe[0]))
+        kink = base_radius - toe[1] / toe_tan
+        z = np.maximum(toe[1] + (kink - flank) * tan, (base_radius - d) * toe_tan)
+    if truncate_at is not None:
+        z = np.minimum(z, truncate_at * base_radius * tan)
+    return z
+
+
 def synthetic_heap(
     angle_deg,
     *,
@@ -100,13 +121,13 @@ def synthetic_heap(
     roughness=1.0,
     truncate_at=None,
     toe=None,
+    tip=None,
     n_scattered=20,
 ):
     """Sphere packing filling a cone of known angle on the base z = 0, axis at x = y = 0.
 
-    ``truncate_at``: cut the cone flat at this fraction of its height.
-    ``toe``: (angle_deg, height_m) of a gentler cone that takes over near the
-    base.  Returns positions (N, 3) m, radii (N,) m and a mask of the
+    The surface is :func:`heap_surface` (``truncate_at``, ``toe``, ``tip``
+    as there).  Returns positions (N, 3) m, radii (N,) m and a mask of the
     scattered particles.
     """
     rng = np.random.default_rng(seed)
@@ -116,14 +137,7 @@ def synthetic_heap(
     height = base_radius * tan
 
     def surface(d):
-        z = (base_radius - d) * tan
-        if toe is not None:
-            toe_tan = math.tan(math.radians(toe[0]))
-            kink = base_radius - toe[1] / toe_tan
-            z = np.maximum(toe[1] + (kink - d) * tan, (base_radius - d) * toe_tan)
-        if truncate_at is not None:
-            z = np.minimum(z, truncate_at * height)
-        return z
+        return heap_surface(d, angle_deg, base_radius, truncate_at=truncate_at, toe=toe, tip=tip)
 
     extent = 1.1 * max(base_radius, height)
     i = np.arange(-int(extent / spacing) - 2, int(extent / spacing) + 3)
@@ -269,15 +283,19 @@ def test_flat_topped_heap_measures_its_flank(truncate_at):
     assert result.angle_conefit_deg == pytest.approx(30.0, abs=1.0)
 
 
-def test_a_gentle_toe_makes_the_methods_disagree():
-    # 35 degree flanks on a 15 degree toe 3 mm high: the lower plane sees the
-    # toe's foot, the cone fit (20-80 % of the height) only the flank.
+def test_a_gentle_toe_on_the_same_band_and_on_the_flank_only():
+    # 35 degree flanks on a 15 degree toe 3 mm high.  On the slicing planes'
+    # band (the default) both methods see the toe and agree; a cone fit on
+    # 20-80 % of the height sees only the flank, and the flag says so.
     positions, radii, _ = synthetic_heap(35.0, seed=5, toe=(15.0, 0.003))
-    result = measure_repose(positions, radii)
-    assert result.methods_disagree
-    assert result.angle_conefit_deg == pytest.approx(35.0, abs=1.5)
-    assert result.angle_slicing_deg < 33.0
-    relaxed = measure_repose(positions, radii, disagreement_threshold_deg=10.0)
+    same_band = measure_repose(positions, radii)
+    assert not same_band.methods_disagree
+    assert same_band.angle_slicing_deg < 33.0 and same_band.angle_conefit_deg < 33.0
+    flank = measure_repose(positions, radii, fit_range=(0.2, 0.8))
+    assert flank.methods_disagree
+    assert flank.angle_conefit_deg == pytest.approx(35.0, abs=1.5)
+    assert flank.angle_slicing_deg == same_band.angle_slicing_deg
+    relaxed = measure_repose(positions, radii, fit_range=(0.2, 0.8), disagreement_threshold_deg=10.0)
     assert not relaxed.methods_disagree
 
 
@@ -433,15 +451,11 @@ def _bad_inputs(tmp):
     no_radius = _write_dump(tmp / "no_radius.vtk", np.zeros((3, 3)), np.ones(3), arrays=("type",))
     empty = tmp / "empty.vtk"
     empty.write_text("# vtk DataFile Version 2.0\nempty\nASCII\nDATASET POLYDATA\nPOINTS 0 float\n")
-    rng = np.random.default_rng(0)
-    flat = np.column_stack([rng.uniform(-0.05, 0.05, (5, 2)), np.full(5, 1e-3)])
-    lonely = _write_dump(tmp / "five.vtk", flat, np.full(5, 1e-3))
     return [
         (missing, "no such file"),
         (text, "not a legacy VTK file"),
         (no_radius, "no point array 'radius'"),
         (empty, "no particles"),
-        (lonely, "heap"),
     ]
 
 
