@@ -5,15 +5,26 @@ on segregation of rubber sand mixture" (section "Digital Image Processing",
 Eq. 3-5).  A photograph of a truncated heap seen from above on a blue-dyed
 background is reduced to
 
-* a background mask: blue channel I3 > 245 (the paper's rule, ``"blue"``) or
-  an HSV hue/saturation/value window (``"hue"``, robust to uneven lighting);
+* a background mask: an HSV hue/saturation/value window (``"hue"``, the
+  default) or the paper's rule, blue channel I3 > 245 (``"paper"``, also
+  called ``"blue"``).  The hue rule is the default because the paper's rule
+  fails on two things real photographs have (measured on synthetic
+  photographs with a per-pixel truth, tests/test_dip_photographs.py): uneven
+  light drops the blue channel of the shaded sheet below 245, so the sheet
+  joins the heap and the detected heap circle does not fit in the image; and
+  white glints on quartz sand have a blue channel above 245, so they leave the
+  heap, which lowers the sand fraction by about W (1 - W) g for a fraction g
+  of saturated glint pixels among the sand pixels;
 * the NTSC grey level, Eq. (4): Iw = (0.2989 R + 0.5870 G + 0.1140 B) / 255;
-* a sand map: heap pixels with Iw >= threshold (0.35 in the paper; Otsu's
-  threshold on the heap pixels optionally); darker pixels are rubber;
+* a sand map: heap pixels with Iw >= threshold (0.35 in the paper, the
+  default; Otsu's threshold on the heap pixels optionally); darker pixels are
+  rubber;
 * the sand fraction W (area fraction of sand pixels among non-background
   pixels) in the central circle r < R/2 (W_I) and the peripheral ring
   R/2 <= r < R (W_O), R the heap base radius, and the segregation coefficient
-  Eq. (5), Cs = (W_I - W_O) / (W_I + W_O).
+  Eq. (5), Cs = (W_I - W_O) / (W_I + W_O).  Holes in the heap are filled only
+  for its outline (:func:`detect_heap`), not for W: a hole is the sheet seen
+  between particles, and the fully lit sheet (Iw ~ 0.36) would pass for sand.
 
 All fractions and Cs are dimensionless fractions in [0, 1] (resp. [-1, 1]), not
 percent.  The paper measured W_O = 32.09 % and W_I = 69.86 % (:data:`PAPER`).
@@ -31,7 +42,7 @@ Conventions
 Command line::
 
     python -m post.dip IMAGE [--center X Y] [--radius R]
-                             [--threshold VALUE|otsu] [--background blue|hue]
+                             [--threshold VALUE|otsu] [--background hue|paper]
                              [--json] [--overlay OUT.png]
 """
 
@@ -52,6 +63,7 @@ from post.segregation import segregation_coefficient  # Eq. (5), defined once
 __all__ = [
     "PAPER",
     "PAPER_THRESHOLD",
+    "BACKGROUND_RULES",
     "DipError",
     "DipResult",
     "read_image",
@@ -80,6 +92,11 @@ _CHUNK_PIXELS = 1 << 20  # rows per block when converting to float (cache friend
 _DETECT_MAX_SIZE = 1024  # heap detection runs on a mask downsampled to this size
 _MIN_HEAP_FRACTION = 1e-3  # a heap must cover at least 0.1 % of the image
 _DARK_MAX = 40  # an image whose channels never exceed this is "all dark"
+
+#: Background rules of :func:`background_mask`; ``"blue"`` is the paper's rule
+#: under its older name (decks written before the hue rule became the default).
+BACKGROUND_RULES = ("hue", "paper", "blue")
+_RULE_NAME = {"hue": "hue", "paper": "paper", "blue": "paper"}
 
 
 class DipError(ValueError):
@@ -167,7 +184,7 @@ def grey_level_ntsc(rgb) -> np.ndarray:
 
 def background_mask(
     rgb,
-    method: str = "blue",
+    method: str = "hue",
     *,
     blue_min: int = 245,
     hue_range: tuple[float, float] = (180.0, 270.0),
@@ -179,24 +196,28 @@ def background_mask(
     Parameters
     ----------
     rgb : ``(H, W, 3) uint8`` RGB image.
-    method : ``"blue"`` -- the paper's rule, blue channel ``B > blue_min``;
-        ``"hue"`` -- HSV window: hue in ``hue_range`` **degrees** (0-360, blue
-        is 240; the default 180-270 spans cyan-blue to violet-blue),
-        saturation >= ``sat_min`` and value >= ``val_min`` (fractions of 1).
-        The hue rule does not depend on brightness, so it survives uneven
-        lighting that drops the blue channel of a shaded background below 245;
-        the saturation minimum rejects grey/black rubber and white highlights,
-        the value minimum rejects dark pixels whose hue is mere noise.
-    blue_min : blue-channel level (0-255) of the ``"blue"`` rule (strict ``>``).
+    method : ``"hue"`` (default) -- HSV window: hue in ``hue_range``
+        **degrees** (0-360, blue is 240; the default 180-270 spans cyan-blue
+        to violet-blue), saturation >= ``sat_min`` and value >= ``val_min``
+        (fractions of 1).  The hue rule does not depend on brightness, so it
+        survives uneven lighting that drops the blue channel of a shaded
+        background below 245; the saturation minimum rejects grey/black
+        rubber and white glints (a glint is sand, not background), the value
+        minimum rejects dark pixels whose hue is mere noise.
+        ``"paper"`` (or ``"blue"``) -- the paper's rule, blue channel
+        ``B > blue_min``; it also takes white glints and highlights for
+        background.
+    blue_min : blue-channel level (0-255) of the ``"paper"`` rule (strict ``>``).
 
     Returns
     -------
     ``(H, W) bool`` array, True on background.
     """
     a = _check_rgb(rgb)
-    if method == "blue":
+    rule = _rule_name(method)
+    if rule == "paper":
         m = cv2.compare(cv2.extractChannel(a, 2), float(blue_min), cv2.CMP_GT)
-    elif method == "hue":
+    else:
         lo, hi = hue_range
         if not (0.0 <= lo < hi <= 360.0):
             raise DipError(f"hue_range must satisfy 0 <= low < high <= 360 degrees, "
@@ -206,10 +227,16 @@ def background_mask(
         s_lo = int(math.ceil(sat_min * 255.0))
         v_lo = int(math.ceil(val_min * 255.0))
         m = cv2.inRange(hsv, (h_lo, s_lo, v_lo), (h_hi, 255, 255))
-    else:
-        raise DipError(f"unknown background method {method!r} (use 'blue' or 'hue')")
     np.bitwise_and(m, 1, out=m)  # 0/255 -> 0/1, so the bytes are valid booleans
     return m.view(bool)
+
+
+def _rule_name(method) -> str:
+    """Canonical name (``"hue"`` or ``"paper"``) of a background rule."""
+    try:
+        return _RULE_NAME[method]
+    except (KeyError, TypeError):
+        raise DipError(f"unknown background method {method!r} (use 'hue' or 'paper')") from None
 
 
 # -------------------------------------------------------------------- threshold
@@ -463,7 +490,7 @@ class DipResult:
     Cs: float
     threshold: float
     threshold_method: str  # "fixed" or "otsu"
-    background_method: str  # "blue" or "hue"
+    background_method: str  # "hue" or "paper" ("blue" is reported as "paper")
     center: tuple[float, float]
     radius: float
     geometry: str  # "detected", "given" or "mixed" (centre/radius source)
@@ -492,7 +519,7 @@ def analyse_image(
     center: tuple[float, float] | None = None,
     radius: float | None = None,
     threshold: float | str = PAPER_THRESHOLD,
-    background: str = "blue",
+    background: str = "hue",
     **background_options,
 ) -> DipResult:
     """Sand fractions of the circle and the ring of a heap photograph, and Cs.
@@ -505,8 +532,12 @@ def analyse_image(
     threshold : Iw threshold in [0, 1] (default 0.35, the paper's) or
         ``"otsu"`` (Otsu's threshold on the non-background pixels inside the
         circle of radius R, see :func:`otsu_threshold`).
-    background : ``"blue"`` (paper: B > 245) or ``"hue"`` (see
-        :func:`background_mask`); ``background_options`` are passed to it.
+    background : ``"hue"`` (default, HSV window) or ``"paper"`` (B > 245,
+        also ``"blue"``), see :func:`background_mask`;
+        ``background_options`` are passed to it.  The defaults (hue rule,
+        threshold 0.35) are within 2 percentage points of the per-pixel truth
+        on synthetic photographs with uneven light, with glints and with
+        both; the paper's background rule is not (module docstring).
 
     Returns
     -------
@@ -521,6 +552,7 @@ def analyse_image(
     """
     a = _check_rgb(rgb)
     h, w = a.shape[:2]
+    background = _rule_name(background)
     if isinstance(threshold, str):
         if threshold.lower() != "otsu":
             raise DipError(f"threshold must be a number in [0, 1] or 'otsu', got {threshold!r}")
@@ -537,7 +569,7 @@ def analyse_image(
         if peak <= _DARK_MAX:
             raise DipError(f"image is all dark (no channel value above {peak}): "
                            f"underexposed or blank")
-        if background == "blue":
+        if background == "paper":
             blue_min = background_options.get("blue_min", 245)
             raise DipError(f"no blue background found (0 pixels with blue > {blue_min})")
         raise DipError("no blue background found (0 pixels in the hue/saturation window)")
@@ -558,7 +590,7 @@ def analyse_image(
     try:
         cx, cy, r = _check_circle(a.shape, (cx, cy), r)
     except DipError as exc:
-        if geometry != "given" and background == "blue":
+        if geometry != "given" and background == "paper":
             raise DipError(f"{exc} (detected heap; if the background is unevenly lit, "
                            f"try the 'hue' background rule)") from None
         raise
@@ -660,9 +692,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--threshold", type=_threshold_arg, default=PAPER_THRESHOLD,
                    metavar="VALUE|otsu",
                    help="grey-level threshold in [0, 1] (default 0.35) or 'otsu'")
-    p.add_argument("--background", choices=("blue", "hue"), default="blue",
-                   help="background rule: 'blue' (B > 245, paper) or 'hue' "
-                        "(HSV window, robust to uneven lighting)")
+    p.add_argument("--background", choices=BACKGROUND_RULES, default="hue",
+                   help="background rule: 'hue' (default, HSV window; robust to "
+                        "uneven light and to white glints on sand) or 'paper' "
+                        "(blue channel > 245, the paper's rule; 'blue' is the same)")
     p.add_argument("--json", action="store_true", help="print a JSON object")
     p.add_argument("--overlay", metavar="OUT.png",
                    help="write the classified image with the two circles")

@@ -19,6 +19,13 @@ particles seen from above on a blue-dyed background.
 * ``lighting="uneven"`` multiplies the whole picture by a smooth illumination
   field (linear gradient plus vignette, 0.66-1.0), which pushes the blue
   channel of most of the background below the paper's 245 rule.
+* ``glints=g`` adds specular glints of quartz sand: small saturated white spots
+  (radius 0.1-0.25 particle radius) on visible sand pixels only, until a
+  fraction ``g`` of the sand pixels is saturated glint.  They are added after the
+  lighting field, because a mirror reflection of the lamp saturates the sensor
+  in the dim corner too, so their blue channel exceeds 245 everywhere.  ``g``
+  counts saturated pixels; the one-pixel soft edges come on top.  Glint
+  pixels keep the label sand (they are sand grains).
 * Gaussian noise, optional JPEG round trip, and a few scattered particles on
   the background outside the heap.
 
@@ -60,12 +67,15 @@ class SyntheticPhoto:
     labels : (H, W) uint8, 0 background, 1 sand, 2 rubber (before noise/JPEG).
     center : (x, y) true heap centre in pixels.
     radius : true heap base radius R in pixels.
+    glints : (H, W) bool, pixels painted by a glint (all of them sand), or
+        None when the photograph has none.
     """
 
     rgb: np.ndarray
     labels: np.ndarray
     center: tuple[float, float]
     radius: float
+    glints: np.ndarray | None = None
 
     def truth_fractions(self) -> tuple[float, float]:
         """Pixel-level sand fractions (inner circle r < R/2, ring R/2 <= r < R).
@@ -149,6 +159,45 @@ def _lighting_field(h: int, w: int, rng: np.random.Generator) -> np.ndarray:
     return (1.0 - 0.28 * t - 0.06 * r2).astype(np.float32)
 
 
+def _add_glints(canvas, labels, fraction, rp, rng):
+    """Paint saturated white glints on visible sand pixels of canvas (float32 RGB).
+
+    Glint radii are uniform in 0.1-0.25 ``rp`` (at least 1 px); the spot is
+    saturated (255) out to its radius, with a one-pixel anti-aliased edge, and
+    is clipped to sand pixels (a glint is a facet of the grain it lies on).  Centres are random sand pixels; glints are added
+    until ``fraction`` of the sand pixels are saturated by one.
+
+    Returns the ``(H, W) bool`` glint mask (pixels with a non-zero glint
+    weight, the soft edges included: a little more than ``fraction``).
+    """
+    h, w = labels.shape
+    sand = labels == SAND
+    ys, xs = np.nonzero(sand)
+    mask = np.zeros((h, w), bool)
+    saturated = np.zeros((h, w), bool)
+    if ys.size == 0 or fraction <= 0:
+        return mask
+    target = fraction * ys.size
+    done = 0
+    while done < target:
+        i = int(rng.integers(ys.size))
+        x, y = int(xs[i]), int(ys[i])
+        rho = max(rp * rng.uniform(0.1, 0.25), 1.0)
+        k = int(np.ceil(rho))
+        ya, yb, xa, xb = max(y - k, 0), min(y + k + 1, h), max(x - k, 0), min(x + k + 1, w)
+        yy, xx = np.mgrid[ya:yb, xa:xb]
+        d = np.hypot(xx - x, yy - y)
+        wgt = np.clip(rho + 0.5 - d, 0.0, 1.0) * sand[ya:yb, xa:xb]  # anti-aliased edge
+        # count saturated pixels only: the soft edge is a blend, not a glint
+        new = (wgt >= 1.0) & ~saturated[ya:yb, xa:xb]
+        region = canvas[ya:yb, xa:xb]
+        region += (255.0 - region) * wgt[..., None].astype(np.float32)
+        mask[ya:yb, xa:xb] |= wgt > 0
+        saturated[ya:yb, xa:xb] |= wgt >= 1.0
+        done += int(np.count_nonzero(new))
+    return mask
+
+
 def synthetic_heap_photo(
     width: int = 640,
     height: int = 480,
@@ -164,6 +213,7 @@ def synthetic_heap_photo(
     coverage: float = 3.0,
     noise_sigma: float = 3.0,
     n_scattered: int = 12,
+    glints: float = 0.0,
 ) -> SyntheticPhoto:
     """Generate a synthetic heap photograph with per-pixel truth.
 
@@ -184,11 +234,15 @@ def synthetic_heap_photo(
         surface layer, on top of the gap-free deep layer (default 3).
     noise_sigma : std of the additive Gaussian noise, in 0-255 units.
     n_scattered : number of stray particles on the background outside the heap.
+    glints : fraction (0-1) of the sand pixels covered by saturated white
+        glints (see module doc); 0, the default, adds none.  Glints draw from
+        their own random stream, so the rest of the image is the same as
+        without them.
 
     Returns
     -------
     SyntheticPhoto with ``rgb`` (H, W, 3) uint8 RGB, ``labels`` (H, W) uint8,
-    ``center`` and ``radius``.
+    ``center``, ``radius`` and ``glints`` (mask, None without glints).
     """
     if lighting not in ("even", "uneven"):
         raise ValueError(f"lighting must be 'even' or 'uneven', got {lighting!r}")
@@ -249,6 +303,10 @@ def synthetic_heap_photo(
 
     if lighting == "uneven":
         canvas *= _lighting_field(h, w, rng)[..., None]
+    glint_mask = None
+    if glints > 0:
+        glint_mask = _add_glints(canvas, labels, float(glints), rp,
+                                 np.random.default_rng([seed, 7]))
     if noise_sigma > 0:
         canvas += rng.normal(0.0, noise_sigma, canvas.shape).astype(np.float32)
     rgb = np.clip(np.rint(canvas), 0, 255).astype(np.uint8)
@@ -258,4 +316,4 @@ def synthetic_heap_photo(
         if not ok:
             raise RuntimeError("JPEG encoding failed")
         rgb = cv2.cvtColor(cv2.imdecode(buf, cv2.IMREAD_COLOR), cv2.COLOR_BGR2RGB)
-    return SyntheticPhoto(rgb=rgb, labels=labels, center=(cx, cy), radius=R)
+    return SyntheticPhoto(rgb=rgb, labels=labels, center=(cx, cy), radius=R, glints=glint_mask)

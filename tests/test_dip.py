@@ -129,14 +129,17 @@ def test_ring_fractions_known_pattern():
 def test_background_mask_rules():
     img = np.array([[[25, 95, 255], [25, 95, 240], [40, 40, 45], [255, 255, 255],
                      [200, 190, 160], [5, 10, 30]]], np.uint8)
-    blue = dip.background_mask(img, "blue")
+    paper = dip.background_mask(img, "paper")
     hue = dip.background_mask(img, "hue")
-    assert blue.dtype == bool and blue.shape == (1, 6)
-    # blue rule: only B > 245 (white highlights count as background!)
-    assert blue.tolist() == [[True, False, False, True, False, False]]
+    assert paper.dtype == bool and paper.shape == (1, 6)
+    # paper's rule: only B > 245 (white highlights count as background!)
+    assert paper.tolist() == [[True, False, False, True, False, False]]
     # hue rule: saturated blue at any brightness above val_min (0.2); not grey,
     # white, beige, nor very dark (V = 30/255) pixels whose hue is noise
     assert hue.tolist() == [[True, True, False, False, False, False]]
+    # the default is the hue rule; "blue" is the paper's rule under its old name
+    assert dip.background_mask(img).tolist() == hue.tolist()
+    assert dip.background_mask(img, "blue").tolist() == paper.tolist()
     with pytest.raises(DipError):
         dip.background_mask(img, "green")
 
@@ -194,10 +197,9 @@ CASES = {
 @pytest.mark.parametrize("threshold", [0.35, "otsu"])
 @pytest.mark.parametrize("case", list(CASES))
 def test_synthetic_fractions_within_2_points(case, threshold):
-    kw = CASES[case]
-    p = _photo(kw)
-    background = "hue" if kw.get("lighting") == "uneven" else "blue"
-    res = dip.analyse_image(p.rgb, threshold=threshold, background=background)
+    # the default background rule (hue) on every case, evenly lit or not
+    p = _photo(CASES[case])
+    res = dip.analyse_image(p.rgb, threshold=threshold)
     ti, to = p.truth_fractions()
     assert abs(res.sand_fraction_inner - ti) < TOL, (res.sand_fraction_inner, ti)
     assert abs(res.sand_fraction_outer - to) < TOL, (res.sand_fraction_outer, to)
@@ -208,7 +210,7 @@ def test_synthetic_fractions_within_2_points(case, threshold):
         assert res.threshold_method == "otsu" and 0.25 < res.threshold < 0.5
     else:
         assert res.threshold == 0.35 and res.threshold_method == "fixed"
-    assert res.geometry == "detected"
+    assert res.geometry == "detected" and res.background_method == "hue"
 
 
 def test_truth_is_pixel_level_not_the_requested_probability():
@@ -244,21 +246,21 @@ def test_given_geometry_is_used():
     assert mixed.geometry == "mixed" and mixed.radius == pytest.approx(p.radius, rel=0.02)
 
 
-def test_uneven_lighting_blue_rule_fails_hue_rule_works():
+def test_uneven_lighting_paper_rule_fails_hue_rule_works():
     p = _photo(CASES["uneven-s4"])
     truth_bg = p.labels == 0
-    blue = dip.background_mask(p.rgb, "blue")
+    blue = dip.background_mask(p.rgb, "paper")
     hue = dip.background_mask(p.rgb, "hue")
     # the shaded part of the sheet has blue < 245: the paper's rule misses most of it
     assert np.count_nonzero(blue & truth_bg) / np.count_nonzero(truth_bg) < 0.5
     assert np.count_nonzero(hue & truth_bg) / np.count_nonzero(truth_bg) > 0.99
     assert np.count_nonzero(hue & ~truth_bg) / np.count_nonzero(~truth_bg) < 0.01
-    # so the blue rule merges background and heap: the detected "heap" does not fit
-    with pytest.raises(DipError, match="does not fit"):
-        dip.analyse_image(p.rgb, background="blue")
+    # so the paper's rule merges background and heap: the detected "heap" does not fit
+    with pytest.raises(DipError, match="does not fit.*'hue' background rule"):
+        dip.analyse_image(p.rgb, background="paper")
     # even with the true geometry it counts shaded background as heap
-    ti, to = p.truth_fractions()
-    res = dip.analyse_image(p.rgb, center=p.center, radius=p.radius, background="blue")
+    res = dip.analyse_image(p.rgb, center=p.center, radius=p.radius, background="paper")
+    assert res.background_method == "paper"
     assert res.outer_pixels > 1.01 * np.count_nonzero(
         (dip.region_map(p.labels.shape, p.center, p.radius) == 2) & ~truth_bg)
 
@@ -317,10 +319,11 @@ def test_cli_json_matches_library(heap_png, tmp_path):
 
 def test_cli_human_summary_and_given_geometry(heap_png):
     path, p = heap_png
-    r = run_cli(path, "--center", *p.center, "--radius", p.radius, "--background", "hue",
+    r = run_cli(path, "--center", *p.center, "--radius", p.radius, "--background", "paper",
                 "--threshold", "0.35")
     assert r.returncode == 0, r.stderr
     assert "Cs =" in r.stdout and "%" in r.stdout and "given" in r.stdout
+    assert "background rule 'paper'" in r.stdout
 
 
 def _assert_clean_error(r, name, *words):
@@ -343,7 +346,9 @@ def test_cli_bad_inputs(tmp_path, heap_png):
 
     grey = np.full((120, 160, 3), 128, np.uint8)
     cv2.circle(grey, (80, 60), 40, (30, 30, 30), -1)
-    _assert_clean_error(run_cli(write_png(tmp_path / "grey.png", grey)), "grey.png",
+    grey_png = write_png(tmp_path / "grey.png", grey)
+    _assert_clean_error(run_cli(grey_png), "grey.png", "no blue background", "hue")
+    _assert_clean_error(run_cli(grey_png, "--background", "paper"), "grey.png",
                         "no blue background", "blue > 245")
 
     dark = np.zeros((120, 160, 3), np.uint8)
