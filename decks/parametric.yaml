@@ -33,3 +33,11 @@ stiffness_check:
 # The paper's results for comparison (section "Parametric Study", Figure 15 text).
 paper:
   Cs: {case1: 0.1797}        # Eq. (5) as a fraction
+
+# Margins of the claims of no effect (Cs as a fraction): each is tested by two one-sided tests at
+# 5 % (post/parametric_study.py), "equivalent" only when the 90 % interval lies inside +-margin,
+# otherwise "not resolved below X" (or "different" when it lies wholly outside).
+claim_margins:
+  marginal: 0.05    # a Table 3 case against identical ingredients: under 5 points, below a third of case 1's 17.97
+  stiffness: 0.03   # Cs at a stiffness factor against the grid's factor: under 3 points, a sixth of 17.97
+  paper: 0.05       # case 1 against the paper's 17.97 %: within 5 points

@@ -8,7 +8,13 @@ segregation coefficient Cs (Eq. 5) is that of ingredient A: the paper defines W_
 VOLUME proportions of A in the inner core and the outer ring of the heap sliced at mid height,
 so the reported Cs is the volume estimator of ``post.segregation`` (``Cs``); the plan-view area
 estimator, what a photograph of the cut would give, is reported beside it (``Cs_plan_view``).
-Every value is a mean over seeds with a 95 % Student-t interval.
+The tables give each configuration's mean over seeds with a 95 % Student-t interval.
+
+Replicate ``k`` of every configuration uses the same seeds (``heap.case_seeds(k)``) and so starts
+from the same packing: the claims (``claims``) compare configurations through per-seed
+differences and fit regressions per seed, the seed being the replicate (``post.stats``). Claims of
+no effect are two one-sided tests against the margins of ``decks/parametric.yaml``
+(``claim_margins``); the family of claims is controlled by Holm's adjustment (``claims_table``).
 """
 
 from __future__ import annotations
@@ -21,9 +27,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
-from post import config, heap, parametric, repose, segregation
+from post import config, heap, parametric, repose, segregation, stats
 from post.io import write_csv, write_json
 from post.stats import mean_ci95
 
@@ -67,36 +72,67 @@ def run_heap(tables: dict, key: str, seed: int, runs_root: Path) -> dict:
 
 # ---------------------------------------------------------------------- statistics
 
+#: Level of every claim's test: one-sided tests and TOST at 5 %, their intervals 90 %.
+ALPHA = 0.05
 
-def linear_fit(x, y) -> dict:
-    """Ordinary least squares ``y = X beta`` with 95 % Student-t intervals.
 
-    ``x``: (n, p) regressors WITHOUT the intercept column (added here), ``y``: (n,).
-    Returns ``beta`` (p+1,), ``ci95`` (p+1,) half-widths and ``dof``; intervals are NaN when
-    there are no residual degrees of freedom.
+def seed_matrix(heaps: pd.DataFrame, keys: list[str], column: str = "Cs") -> pd.DataFrame:
+    """``column`` per seed (rows) and configuration key (columns, in the order of ``keys``).
+
+    Replicate ``k`` of every configuration starts from the same packing (``heap.case_seeds``
+    depends on ``k`` alone), so a row is one block of the design. Only seeds present for every
+    key are kept (complete blocks); a key run twice with one seed is an error.
     """
-    x = np.atleast_2d(np.asarray(x, dtype=float).T).T
-    y = np.asarray(y, dtype=float)
-    design = np.column_stack([np.ones(len(y)), x])
-    beta, *_ = np.linalg.lstsq(design, y, rcond=None)
-    dof = len(y) - design.shape[1]
-    if dof <= 0:
-        return {"beta": beta, "ci95": np.full(len(beta), math.nan), "dof": dof}
-    residual = y - design @ beta
-    sigma2 = float(residual @ residual) / dof
-    cov = sigma2 * np.linalg.pinv(design.T @ design)
-    return {"beta": beta, "ci95": stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov)), "dof": dof}
+    sub = heaps[heaps["key"].isin(keys)]
+    if sub.duplicated(["key", "seed"]).any():
+        raise ValueError("a configuration has two heaps with the same seed")
+    matrix = sub.pivot(index="seed", columns="key", values=column).reindex(columns=list(dict.fromkeys(keys)))
+    return matrix.dropna().astype(float)
 
 
-def welch_difference(a, b) -> tuple[float, float]:
-    """Mean of ``a`` minus mean of ``b`` and its 95 % half-width (Welch-Satterthwaite)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
-    se = math.sqrt(va + vb)
-    if se == 0:
-        return float(a.mean() - b.mean()), 0.0
-    dof = (va + vb) ** 2 / (va**2 / (len(a) - 1) + vb**2 / (len(b) - 1))
-    return float(a.mean() - b.mean()), float(stats.t.ppf(0.975, dof) * se)
+def equivalence(a, b, margin: float | None) -> dict:
+    """TOST of ``b - a`` as a claims row's fields: paired by seed (``a`` an array), or one sample
+    over seeds against a fixed value (``a`` a number). Without a margin: the interval and ``not
+    resolved below X`` only."""
+    b = np.asarray(b, dtype=float)
+    paired = np.ndim(a) > 0
+    if margin is None:
+        mean, low, high = stats.paired_interval(a if paired else np.full(b.shape, float(a)), b, 1 - 2 * ALPHA)
+        bound = max(abs(low), abs(high))
+        return {"estimate": mean, "low": low, "high": high, "margin": math.nan, "p_value": math.nan,
+                "resolved_below": bound, "verdict": f"not resolved below {bound:.3g} (no margin stated)"}
+    test = stats.tost_paired(a, b, margin, ALPHA) if paired else stats.tost_one_sample(b, float(a), margin, ALPHA)
+    return {"estimate": test.mean_difference, "low": test.ci_low, "high": test.ci_high, "margin": margin,
+            "p_value": test.p_tost, "resolved_below": test.resolved_below,
+            "verdict": f"not resolved below {test.resolved_below:.3g}" if test.verdict == "not resolved" else test.verdict}
+
+
+def direction(values, sign: int) -> dict:
+    """One-sided t over per-seed values as a claims row's fields."""
+    test = stats.direction_test(values, sign, ALPHA)
+    return {"estimate": test.mean, "low": test.ci_low, "high": test.ci_high, "margin": math.nan,
+            "p_value": test.p_value, "resolved_below": math.nan, "verdict": test.verdict}
+
+
+def intersection(parts: list[dict], no_effect: bool) -> dict:
+    """A claim that every part must hold (intersection-union test): each part at ALPHA, the claim's
+    p-value the largest of theirs; refuted if any part is; for a claim of no effect, otherwise
+    resolved below the largest of the parts' bounds."""
+    positive = "equivalent" if no_effect else "supported"
+    negative = "different" if no_effect else "contradicted"
+    verdicts = [p["verdict"] for p in parts]
+    bound = max(p["resolved_below"] for p in parts) if no_effect else math.nan
+    if all(v == positive for v in verdicts):
+        verdict = positive
+    elif negative in verdicts:
+        verdict = negative
+    else:
+        verdict = f"not resolved below {bound:.3g}" if no_effect else "not resolved"
+    p_values = [p["p_value"] for p in parts]
+    return {"estimate": math.nan, "low": math.nan, "high": math.nan,
+            "margin": max(p["margin"] for p in parts) if no_effect else math.nan,
+            "p_value": math.nan if any(math.isnan(v) for v in p_values) else max(p_values),
+            "resolved_below": bound, "verdict": verdict}
 
 
 # ------------------------------------------------------------------------- tables
@@ -130,94 +166,212 @@ def per_configuration(configs: list[dict], heaps: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: The paper's claims (per estimator), in the order of claims.csv; the last three claim no effect.
+CLAIMS = {
+    "density": "Cs grows with the density ratio",
+    "friction": "higher sliding friction reduces Cs",
+    "marginal": "property differences other than density are marginal",
+    "stiffness": "stiffness scaling does not change Cs",
+    "paper": "the paper's Cs of {case} is reproduced",
+}
+
+
+def identical_reference(config_: dict, configs: list[dict]) -> dict | None:
+    """The configuration of identical ingredients (A = B) made of one of ``config_``'s two ingredients."""
+    return next((c for c in configs if c["A"] == c["B"] and c["A"] in (config_["A"], config_["B"])), None)
+
+
 def claims(table: pd.DataFrame, heaps: pd.DataFrame, configs: list[dict], paper: dict,
-           estimator: str = "Cs") -> pd.DataFrame:
-    """The paper's claims, each with the statistic that tests it and whether the runs support it.
+           estimator: str = "Cs", margins: dict | None = None) -> pd.DataFrame:
+    """The paper's claims, each with the test that matches the design and its verdict.
 
-    - density: per sliding friction, the OLS slope of per-heap Cs on the density ratio; supported
-      when every slope's 95 % interval lies above 0.
-    - friction: among density ratios above 1, the OLS coefficient of the sliding friction in
-      ``Cs ~ 1 + ratio + friction``; supported when its interval lies below 0.
-    - marginal: per Table 3 case whose ingredients have equal densities, Cs's interval contains 0.
-    - stiffness: per stiffness scale of the check, the Welch difference of Cs from the grid's
-      scale; supported when every interval contains 0.
-    - paper case values: the paper's Cs inside this study's interval.
+    Every configuration runs the same seeds, so seed ``k`` is one packing shared by all of them:
+    comparisons are per-seed differences and regressions are fitted per seed, the seed being the
+    replicate (``post.stats.block_coefficients``). Tests at ALPHA, intervals (1 - 2 ALPHA):
 
-    ``estimator`` is the Cs column tested (``Cs``: volume, ``Cs_plan_view``: plan-view area).
+    - density: per sliding friction, the per-seed OLS slope of Cs on the density ratio, one-sided
+      t over seeds (> 0); the claim is the intersection over frictions.
+    - friction: among density ratios above 1, the per-seed coefficient of the sliding friction in
+      ``Cs ~ 1 + ratio + friction``, one-sided t over seeds (< 0).
+    - marginal: per Table 3 case with equal densities, TOST of its Cs minus that of identical
+      ingredients, paired by seed (the shared packings' offset cancels); intersection over cases.
+    - stiffness: per factor of the check, TOST of Cs minus Cs at the grid's factor, paired by seed;
+      intersection over factors.
+    - paper: TOST of the case's Cs against the paper's value (one sample over seeds).
+
+    Claims of no effect use ``margins`` (``decks/parametric.yaml``'s ``claim_margins``: marginal,
+    stiffness, paper; Cs as a fraction); without one the verdict is only ``not resolved below X``.
+    Rows: ``role`` ``part`` (one test), ``claim`` (the claim's verdict and p-value; several parts:
+    intersection-union) and ``reference`` (Cs of identical ingredients, whose expectation is 0: its
+    mean is the shared packings' offset, not a claim). ``estimator``: the Cs column tested.
     """
+    margins = margins or {}
     heaps = heaps.assign(Cs=heaps[estimator].astype(float))
     rows = []
 
-    def add(claim, statistic, estimate, ci95, supported, detail):
-        rows.append({"estimator": estimator, "claim": claim, "statistic": statistic, "estimate": estimate, "ci95": ci95,
-                     "low": estimate - ci95, "high": estimate + ci95, "supported": supported, "detail": detail})
+    def add(name, role, statistic, test, n, fields, detail=""):
+        rows.append({"estimator": estimator, "claim": CLAIMS.get(name, name), "role": role, "statistic": statistic,
+                     "test": test, "n_seeds": n, **fields, "confidence": 1 - 2 * ALPHA, "detail": detail})
+
+    def claim_row(name, parts, no_effect, what):
+        """The claim of several parts (fields, statistic, test, n): intersection-union; of one: that part."""
+        if len(parts) == 1:
+            fields, statistic, test, n = parts[0]
+            add(name, "claim", statistic, test, n, fields, "one part")
+        elif parts:
+            positive = "equivalent" if no_effect else "supported"
+            add(name, "claim", f"all {len(parts)} {what}", "intersection-union (each part at alpha)",
+                min(p[3] for p in parts), intersection([p[0] for p in parts], no_effect),
+                f"{sum(p[0]['verdict'] == positive for p in parts)} of {len(parts)} parts {positive}")
 
     grid = [c for c in configs if c["study"] == "density_friction"]
 
-    def heap_values(config_list):
-        out = []
-        for c in config_list:
-            cs = heaps.loc[heaps["key"] == c["key"], "Cs"].to_numpy()
-            out += [(c["density_ratio"], c["sliding_friction"], v) for v in cs]
-        return np.array(out, dtype=float).reshape(-1, 3)
+    def per_seed(config_list, regressors, coefficient):
+        """Per-seed OLS coefficient over ``config_list`` (complete seeds only)."""
+        matrix = seed_matrix(heaps, [c["key"] for c in config_list])
+        x = np.array([[c[r] for r in regressors] for c in config_list], dtype=float)
+        seeds = np.repeat(matrix.index.to_numpy(), len(config_list))
+        _, beta = stats.block_coefficients(np.tile(x, (len(matrix), 1)), matrix.to_numpy().ravel(), seeds)
+        return beta[:, coefficient], len(matrix)
 
-    frictions = sorted({c["sliding_friction"] for c in grid})
-    slopes = []
-    for fs in frictions:
-        values = heap_values([c for c in grid if c["sliding_friction"] == fs])
-        if len({v for v in values[:, 0]}) < 2:
+    # density: slope per friction level
+    parts = []
+    for fs in sorted({c["sliding_friction"] for c in grid}):
+        level = [c for c in grid if c["sliding_friction"] == fs]
+        if len({c["density_ratio"] for c in level}) < 2:
             continue
-        fit = linear_fit(values[:, 0], values[:, 2])
-        slopes.append(fit["beta"][1] - fit["ci95"][1] > 0)
-        add("Cs grows with the density ratio", f"slope dCs/d(ratio) at sliding friction {fs:g}", fit["beta"][1],
-            fit["ci95"][1], bool(slopes[-1]), f"OLS over {len(values)} heaps, {fit['dof']} dof")
-    if slopes:
-        add("Cs grows with the density ratio", "all slopes above 0", math.nan, math.nan, bool(all(slopes)),
-            f"{sum(slopes)} of {len(slopes)} friction levels")
-    values = heap_values([c for c in grid if c["density_ratio"] > 1])
-    if len({v for v in values[:, 1]}) >= 2 and len({v for v in values[:, 0]}) >= 1:
-        regressors = values[:, :2] if len({v for v in values[:, 0]}) >= 2 else values[:, 1:2]
-        fit = linear_fit(regressors, values[:, 2])
-        i = regressors.shape[1]  # the friction coefficient is the last one
-        add("higher sliding friction reduces Cs", "dCs/d(friction) in Cs ~ 1 + ratio + friction (ratios > 1)",
-            fit["beta"][i], fit["ci95"][i], bool(fit["beta"][i] + fit["ci95"][i] < 0),
-            f"OLS over {len(values)} heaps, {fit['dof']} dof")
-    marginal = []
-    for c in (c for c in configs if c["study"] == "table3"):
-        if c["A"]["density"] != c["B"]["density"]:
+        slopes, n = per_seed(level, ["density_ratio"], 1)
+        if n < 2:
             continue
+        fields = direction(slopes, +1)
+        statistic = f"slope dCs/d(ratio) at sliding friction {fs:g}"
+        test = "per-seed OLS slope, one-sided t over seeds"
+        add("density", "part", statistic, test, n, fields, f"OLS over {len(level)} ratios per seed")
+        parts.append((fields, statistic, test, n))
+    claim_row("density", parts, False, "friction levels' slopes above 0")
+
+    # friction: coefficient among ratios above 1, per seed
+    above = [c for c in grid if c["density_ratio"] > 1]
+    if len({c["sliding_friction"] for c in above}) >= 2:
+        regressors = ["density_ratio", "sliding_friction"] if len({c["density_ratio"] for c in above}) >= 2 \
+            else ["sliding_friction"]
+        coefficients, n = per_seed(above, regressors, len(regressors))
+        if n >= 2:
+            fields = direction(coefficients, -1)
+            add("friction", "claim", "dCs/d(friction) in Cs ~ 1 + ratio + friction (ratios > 1)",
+                "per-seed OLS coefficient, one-sided t over seeds", n, fields,
+                f"OLS over {len(above)} configurations per seed")
+
+    # marginal: Table 3 cases with equal densities against identical ingredients, paired by seed
+    parts = []
+    for c in (c for c in configs if c["study"] == "table3" and c["A"]["density"] == c["B"]["density"]
+              and c["A"] != c["B"]):  # a case of identical ingredients differs in nothing: a reference, below
         row = table[table["id"] == c["id"]].iloc[0]
-        contains = bool(abs(row[f"{estimator}_mean"]) <= row[f"{estimator}_ci95"])
-        marginal.append(contains)
-        add("property differences other than density are marginal", f"Cs of {c['id']} ({row['differs_in']})",
-            row[f"{estimator}_mean"], row[f"{estimator}_ci95"], contains, f"{row['n_seeds']} seeds; supported if the interval contains 0")
-    if marginal:
-        add("property differences other than density are marginal", "every such case consistent with 0", math.nan,
-            math.nan, bool(all(marginal)), f"{sum(marginal)} of {len(marginal)} cases")
+        reference = identical_reference(c, configs)
+        statistic = f"Cs of {c['id']} ({row['differs_in']})"
+        if reference is None:
+            values = seed_matrix(heaps, [c["key"]])[c["key"]].to_numpy()
+            n = len(values)
+            if n < 2:
+                continue
+            fields, test = equivalence(0.0, values, margins.get("marginal")), "TOST against 0 (one sample over seeds)"
+            detail = "no configuration of identical ingredients among the runs: unpaired against 0"
+        else:
+            matrix = seed_matrix(heaps, [reference["key"], c["key"]])
+            n = len(matrix)
+            if n < 2:
+                continue
+            a, b = matrix[reference["key"]].to_numpy(), matrix[c["key"]].to_numpy()
+            fields = equivalence(a, b, margins.get("marginal"))
+            statistic += f" minus identical ingredients ({reference['id']})"
+            test = "paired TOST (per-seed differences)"
+            detail = f"sd over seeds: {np.std(b - a, ddof=1):.3g} paired, {np.std(b, ddof=1):.3g} of the case alone"
+        add("marginal", "part", statistic, test, n, fields, detail)
+        parts.append((fields, statistic, test, n))
+    claim_row("marginal", parts, True, "cases equivalent to identical ingredients")
+
+    # stiffness: every factor against the grid's, paired by seed
     check = [c for c in configs if c["study"] == "stiffness_check"]
+    parts = []
     if len(check) >= 2:
         # the grid's own stiffness scale is always among the check's factors: the reference
         grid_scale = next(c["stiffness_scale"] for c in configs if c["study"] != "stiffness_check")
         reference = next(c for c in check if c["stiffness_scale"] == grid_scale)
-        ref_cs = heaps.loc[heaps["key"] == reference["key"], "Cs"].to_numpy()
-        same = []
         for c in check:
             if c["key"] == reference["key"]:
                 continue
-            diff, ci = welch_difference(heaps.loc[heaps["key"] == c["key"], "Cs"].to_numpy(), ref_cs)
-            same.append(abs(diff) <= ci)
-            add("stiffness scaling does not change Cs", f"Cs at stiffness x{c['stiffness_scale']:g} minus "
-                f"x{reference['stiffness_scale']:g} ({c['case']})", diff, ci, bool(same[-1]),
-                "Welch interval; supported if it contains 0")
+            matrix = seed_matrix(heaps, [reference["key"], c["key"]])
+            if len(matrix) < 2:
+                continue
+            fields = equivalence(matrix[reference["key"]].to_numpy(), matrix[c["key"]].to_numpy(), margins.get("stiffness"))
+            statistic = (f"Cs at stiffness x{c['stiffness_scale']:g} minus x{reference['stiffness_scale']:g} "
+                         f"({c['case']})")
+            add("stiffness", "part", statistic, "paired TOST (per-seed differences)", len(matrix), fields)
+            parts.append((fields, statistic, "paired TOST (per-seed differences)", len(matrix)))
+    claim_row("stiffness", parts, True, "factors equivalent to the grid's")
+
+    # the paper's values: one sample over seeds against a fixed number
     for case_id, value in paper.get("Cs", {}).items():
-        row = table[table["id"] == case_id]
-        if row.empty:
+        case = next((c for c in configs if c["id"] == case_id), None)
+        if case is None:
             continue
-        row = row.iloc[0]
-        add(f"the paper's Cs of {case_id}", f"this study's Cs minus the paper's {value:g}", row[f"{estimator}_mean"] - value,
-            row[f"{estimator}_ci95"], bool(abs(row[f"{estimator}_mean"] - value) <= row[f"{estimator}_ci95"]),
-            "supported if the paper's value lies inside this study's interval")
+        values = seed_matrix(heaps, [case["key"]])[case["key"]].to_numpy()
+        if len(values) < 2:
+            continue
+        add(CLAIMS["paper"].format(case=case_id), "claim", f"this study's Cs of {case_id} minus the paper's {value:g}",
+            "TOST against the paper's value (one sample over seeds)", len(values),
+            equivalence(value, values, margins.get("paper")))
+
+    # identical ingredients: not a claim, the common offset of the shared packings that pairing removes
+    seen = set()
+    for c in configs:
+        if c["A"] != c["B"] or c["key"] in seen:
+            continue
+        seen.add(c["key"])
+        values = seed_matrix(heaps, [c["key"]])[c["key"]].to_numpy()
+        if len(values) < 2:
+            continue
+        mean, low, high = stats.paired_interval(np.zeros(len(values)), values, 1 - 2 * ALPHA)
+        add("identical ingredients: the offset of the shared packings", "reference",
+            f"Cs of {c['id']} (identical ingredients, expected 0)",
+            "t interval over seeds", len(values),
+            {"estimate": mean, "low": low, "high": high, "margin": math.nan, "p_value": math.nan,
+             "resolved_below": math.nan, "verdict": "reference"},
+            "not a claim: with identical ingredients the expected Cs is 0, so a mean away from 0 is the offset "
+            "of the packings every configuration shares seed by seed, which pairing removes")
     return pd.DataFrame(rows)
+
+
+def claims_table(table: pd.DataFrame, heaps: pd.DataFrame, configs: list[dict], paper: dict,
+                 margins: dict | None = None) -> pd.DataFrame:
+    """``claims`` for every estimator, with Holm's adjustment over the family of claims.
+
+    The family is every ``claim`` row of both estimators (5 claims each when every part ran:
+    density, friction, marginal, stiffness, the paper's case 1). ``p_holm`` is Holm's adjusted
+    p-value; ``verdict_family`` keeps a claim's ``supported``/``equivalent`` only when ``p_holm`` <
+    ALPHA, so the probability that any claim of the family is confirmed falsely is at most ALPHA;
+    ``different``/``contradicted`` verdicts keep their per-test level. Parts and references carry
+    no family verdict.
+    """
+    out = pd.concat([claims(table, heaps, configs, paper, estimator, margins) for estimator in ESTIMATORS],
+                    ignore_index=True)
+    if out.empty:  # nothing the runs can test (e.g. one configuration)
+        return pd.DataFrame(columns=["estimator", "claim", "role", "statistic", "verdict", "verdict_family", "p_holm",
+                                     "family_size"])
+    is_claim = out["role"] == "claim"
+    out["family_size"] = int(is_claim.sum())
+    out["p_holm"] = math.nan
+    out.loc[is_claim, "p_holm"] = stats.holm(out.loc[is_claim, "p_value"].to_numpy())
+    family = []
+    for row in out.itertuples():
+        if row.role != "claim":
+            family.append("")
+        elif row.verdict in ("supported", "equivalent") and not row.p_holm < ALPHA:
+            family.append(f"not resolved at the family level (Holm p {row.p_holm:.2g})")
+        else:
+            family.append(row.verdict)
+    out["verdict_family"] = family
+    return out
 
 
 # ------------------------------------------------------------------------ figures
@@ -342,12 +496,13 @@ def summarize(tables: dict, heap_jsons: list[str], outdir: Path) -> dict[str, pd
         "table3": table[table["study"] == "table3"].rename(columns={"id": "case"}),
         "density_friction": table[table["study"] == "density_friction"],
         "stiffness_check": table[table["study"] == "stiffness_check"],
-        "claims": pd.concat([claims(table, heaps, configs, paper, estimator) for estimator in ESTIMATORS],
-                            ignore_index=True),
+        "claims": claims_table(table, heaps, configs, paper, tables["parametric"].get("claim_margins")),
     }
     first = {"table3": ["case", "Cs_mean", "Cs_ci95", "n_seeds"],
              "density_friction": ["density_ratio", "sliding_friction", "Cs_mean", "Cs_ci95", "n_seeds"],
-             "stiffness_check": ["stiffness_scale", "Cs_mean", "Cs_ci95", "n_seeds"]}
+             "stiffness_check": ["stiffness_scale", "Cs_mean", "Cs_ci95", "n_seeds"],
+             "claims": ["estimator", "claim", "role", "statistic", "verdict", "verdict_family", "estimate", "low", "high",
+                        "margin", "n_seeds"]}
     outdir.mkdir(parents=True, exist_ok=True)
     plot_table3(table, paper, outdir / "table3.png")
     plot_density_friction(table, outdir / "density_friction.png")
@@ -356,7 +511,8 @@ def summarize(tables: dict, heap_jsons: list[str], outdir: Path) -> dict[str, pd
     write_csv(heaps.drop(columns=["A", "B"]).assign(ids=heaps["ids"].map(";".join)), outdir / "heaps.csv")
     for name, frame in out.items():
         if name in first:
-            frame = frame[first[name] + [c for c in frame.columns if c not in first[name]]]
+            lead = [c for c in first[name] if c in frame.columns]
+            frame = frame[lead + [c for c in frame.columns if c not in lead]]
         write_csv(frame, outdir / f"{name}.csv")
     return out
 

@@ -5,6 +5,12 @@ configurations run with the same seeds start from the same packings: their resul
 samples and are compared through per-seed differences. A claim of "no effect" is made only by
 two one-sided tests (TOST) against a stated margin; otherwise the effect is "not resolved below"
 the largest magnitude its 90 % interval still allows.
+
+A claim of an effect with a sign (a slope above 0) is a one-sided t test on per-seed values
+(``direction_test``); regressions over a grid of configurations are fitted per seed
+(``block_coefficients``), so that the seed, not the heap, is the replicate. A family of separate
+claims is controlled by Holm's step-down adjustment (``holm``); a claim made of several parts that
+must all hold is an intersection-union test: each part at alpha, the largest p-value is the claim's.
 """
 
 from __future__ import annotations
@@ -15,7 +21,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import stats
 
-__all__ = ["mean_ci95", "Equivalence", "tost_paired", "paired_ratio"]
+__all__ = ["mean_ci95", "Equivalence", "tost_paired", "paired_ratio", "paired_interval", "tost_one_sample",
+           "Direction", "direction_test", "linear_fit", "block_coefficients", "holm"]
 
 
 def mean_ci95(values) -> tuple[float, float]:
@@ -108,3 +115,174 @@ def paired_ratio(a, b) -> tuple[float, float, float]:
     if math.isnan(half):
         return float(math.exp(mean)), math.nan, math.nan
     return float(math.exp(mean)), float(math.exp(mean - half)), float(math.exp(mean + half))
+
+
+# ------------------------------------------------------------------ paired designs
+
+
+def _paired(a, b) -> tuple[np.ndarray, np.ndarray]:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"paired samples need equal one-dimensional shapes, got {a.shape} and {b.shape}")
+    if len(a) < 2:
+        raise ValueError(f"a paired interval needs at least 2 pairs, got {len(a)}")
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("paired samples contain NaN or inf")
+    return a, b
+
+
+def paired_interval(a, b, confidence: float = 0.95) -> tuple[float, float, float]:
+    """Mean of the per-pair differences ``b - a`` and its Student-t interval ``(mean, low, high)``.
+
+    The interval of ``scipy.stats.ttest_rel(b, a).confidence_interval(confidence)``; a point
+    interval when every pair differs alike.
+    """
+    a, b = _paired(a, b)
+    d = b - a
+    n, mean, sd = len(d), float(d.mean()), float(d.std(ddof=1))
+    half = float(stats.t.ppf(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n))
+    return mean, mean - half, mean + half
+
+
+def tost_one_sample(values, reference: float, margin: float, alpha: float = 0.05) -> Equivalence:
+    """TOST of ``mean(values) - reference`` against ``(-margin, +margin)``: ``values`` are
+    independent replicates (one per seed), ``reference`` a fixed number (e.g. a published value).
+
+    The paired test of ``tost_paired`` with the reference in every pair: ``mean_a`` is the
+    reference, ``mean_difference`` the mean minus it. Raises as ``tost_paired`` does (and on a
+    non-finite reference).
+    """
+    values = np.asarray(values, dtype=float)
+    if not math.isfinite(reference):
+        raise ValueError(f"the reference value must be finite, got {reference}")
+    return tost_paired(np.full(values.shape, float(reference)), values, margin, alpha)
+
+
+@dataclass(frozen=True)
+class Direction:
+    """One-sided t test that the mean of independent per-seed values has the claimed ``sign``.
+
+    ``p_value`` tests ``H0: sign * mean <= 0``, ``p_opposite`` the opposite direction;
+    ``ci_low``/``ci_high`` is the (1 - 2 alpha) interval, whose end on the claimed side of 0 is
+    the one-sided bound. ``verdict``: ``supported`` (p_value < alpha), ``contradicted``
+    (p_opposite < alpha) or ``not resolved`` (the interval contains 0).
+    """
+
+    n: int
+    mean: float
+    sd: float
+    ci_low: float
+    ci_high: float
+    sign: int
+    alpha: float
+    p_value: float
+    p_opposite: float
+    verdict: str
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def direction_test(values, sign: int = 1, alpha: float = 0.05) -> Direction:
+    """One-sample t test of the sign of ``mean(values)`` (per-seed differences or per-seed slopes).
+
+    Raises ``ValueError`` on fewer than two values, NaN, or a sign other than +1/-1. Values with
+    zero spread give a point interval (p 0 on the side of their common value, 1 on the other).
+    """
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 1 or len(values) < 2:
+        raise ValueError(f"a direction test needs at least 2 values, got shape {values.shape}")
+    if not np.isfinite(values).all():
+        raise ValueError("the values contain NaN or inf")
+    if sign not in (1, -1):
+        raise ValueError(f"the claimed sign must be +1 or -1, got {sign}")
+    n, mean, sd = len(values), float(values.mean()), float(values.std(ddof=1))
+    if sd == 0.0:
+        p_value = 0.0 if sign * mean > 0 else 1.0
+        p_opposite = 0.0 if sign * mean < 0 else 1.0
+        low = high = mean
+    else:
+        se = sd / math.sqrt(n)
+        t = sign * mean / se
+        p_value, p_opposite = float(stats.t.sf(t, n - 1)), float(stats.t.cdf(t, n - 1))
+        half = float(stats.t.ppf(1.0 - alpha, n - 1) * se)
+        low, high = mean - half, mean + half
+    verdict = "supported" if p_value < alpha else "contradicted" if p_opposite < alpha else "not resolved"
+    return Direction(n=n, mean=mean, sd=sd, ci_low=low, ci_high=high, sign=sign, alpha=float(alpha),
+                     p_value=p_value, p_opposite=p_opposite, verdict=verdict)
+
+
+# ------------------------------------------------------------------- regressions
+
+
+def linear_fit(x, y) -> dict:
+    """Ordinary least squares ``y = X beta`` with 95 % Student-t intervals.
+
+    ``x``: (n, p) regressors WITHOUT the intercept column (added here), ``y``: (n,).
+    Returns ``beta`` (p+1,), ``ci95`` (p+1,) half-widths and ``dof``; intervals are NaN when
+    there are no residual degrees of freedom. The intervals assume independent residuals: for
+    heaps that share seeds use ``block_coefficients``.
+    """
+    x = np.atleast_2d(np.asarray(x, dtype=float).T).T
+    y = np.asarray(y, dtype=float)
+    design = np.column_stack([np.ones(len(y)), x])
+    beta, *_ = np.linalg.lstsq(design, y, rcond=None)
+    dof = len(y) - design.shape[1]
+    if dof <= 0:
+        return {"beta": beta, "ci95": np.full(len(beta), math.nan), "dof": dof}
+    residual = y - design @ beta
+    sigma2 = float(residual @ residual) / dof
+    cov = sigma2 * np.linalg.pinv(design.T @ design)
+    return {"beta": beta, "ci95": stats.t.ppf(0.975, dof) * np.sqrt(np.diag(cov)), "dof": dof}
+
+
+def block_coefficients(x, y, blocks) -> tuple[np.ndarray, np.ndarray]:
+    """OLS coefficients of ``y = 1 + x`` fitted within each block separately (a block: one seed).
+
+    ``x``: (n,) or (n, p) regressors without the intercept, ``y``: (n,), ``blocks``: (n,) labels.
+    Returns the sorted block labels and their coefficients, shape (n_blocks, p + 1), intercept
+    first. The coefficients of distinct blocks are independent replicates however the heaps of one
+    block are correlated and however the block's effect varies with ``x``, so a one-sample t over
+    blocks (``direction_test``, ``mean_ci95``) is the interval of the design. (A fixed-effects
+    regression, one intercept per block and common slopes, has more degrees of freedom but assumes
+    the block shifts every heap alike and independent residuals within a block; with the same
+    regressors in every block its slope equals the mean of these.)
+
+    Raises ``ValueError`` when a block cannot determine every coefficient (too few points or a
+    regressor constant within it) or on NaN.
+    """
+    x = np.atleast_2d(np.asarray(x, dtype=float).T).T
+    y, blocks = np.asarray(y, dtype=float), np.asarray(blocks)
+    if not (len(x) == len(y) == len(blocks)):
+        raise ValueError(f"x, y and blocks need one row per point, got {len(x)}, {len(y)}, {len(blocks)}")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("x or y contains NaN or inf")
+    labels = np.unique(blocks)
+    out = np.empty((len(labels), x.shape[1] + 1))
+    for i, label in enumerate(labels):
+        inside = blocks == label
+        design = np.column_stack([np.ones(int(inside.sum())), x[inside]])
+        if np.linalg.matrix_rank(design) < design.shape[1]:
+            raise ValueError(f"block {label!r}: {int(inside.sum())} points do not determine {design.shape[1]} coefficients")
+        out[i], *_ = np.linalg.lstsq(design, y[inside], rcond=None)
+    return labels, out
+
+
+# ------------------------------------------------------------------ many claims
+
+
+def holm(p_values) -> np.ndarray:
+    """Holm's step-down adjusted p-values of a family of tests (NaN counts as 1).
+
+    Rejecting every hypothesis whose adjusted p-value is below alpha keeps the probability of any
+    false rejection in the family at or below alpha, whatever the dependence between the tests.
+    """
+    p = np.asarray(p_values, dtype=float).ravel()
+    p = np.where(np.isnan(p), 1.0, p)
+    m = len(p)
+    adjusted = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(np.argsort(p, kind="stable")):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        adjusted[i] = running
+    return adjusted

@@ -96,3 +96,134 @@ def test_mean_ci95_matches_scipy():
     low, high = sps.t.interval(0.95, len(x) - 1, loc=x.mean(), scale=sps.sem(x))
     assert mean == pytest.approx(x.mean()) and half == pytest.approx((high - low) / 2)
     assert math.isnan(stats.mean_ci95([1.0])[1])
+
+
+# ------------------------------------------------------------ paired designs and claims
+
+
+@pytest.mark.parametrize("confidence", [0.95, 0.90])
+def test_paired_interval_is_scipys_ttest_rel_interval(confidence):
+    rng = np.random.default_rng(11)
+    a = rng.normal(0.1, 0.05, 5)
+    b = a + rng.normal(0.02, 0.01, 5)
+    mean, low, high = stats.paired_interval(a, b, confidence)
+    ref = sps.ttest_rel(b, a).confidence_interval(confidence)
+    assert mean == pytest.approx((b - a).mean())
+    assert (low, high) == pytest.approx((ref.low, ref.high), rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_pairing_removes_a_shared_seed_offset_that_an_unpaired_interval_keeps(seed):
+    rng = np.random.default_rng(seed)
+    packings = rng.normal(0.0, 0.08, 3)          # seed k: one packing for both configurations
+    a = packings + rng.normal(0.0, 0.003, 3)
+    b = packings + 0.03 + rng.normal(0.0, 0.003, 3)  # a planted effect of 3 points
+    mean, low, high = stats.paired_interval(a, b)
+    assert 0 < low and high - low < 0.03 and low < 0.03 < high
+    welch = sps.ttest_ind(b, a, equal_var=False).confidence_interval(0.95)
+    assert welch.low < 0 < welch.high             # unpaired: the effect is not even resolved from 0
+    assert welch.high - welch.low > 2.5 * (high - low)
+    assert stats.direction_test(b - a, +1).verdict == "supported"
+
+
+def test_tost_one_sample_matches_scipy_and_is_the_paired_test_against_a_constant():
+    rng = np.random.default_rng(12)
+    x = rng.normal(0.19, 0.01, 4)
+    test = stats.tost_one_sample(x, 0.1797, margin=0.05)
+    assert test.p_lower == pytest.approx(sps.ttest_1samp(x, 0.1797 - 0.05, alternative="greater").pvalue, rel=1e-9)
+    assert test.p_upper == pytest.approx(sps.ttest_1samp(x, 0.1797 + 0.05, alternative="less").pvalue, rel=1e-9)
+    low, high = sps.t.interval(0.90, len(x) - 1, loc=x.mean() - 0.1797, scale=sps.sem(x))
+    assert (test.ci_low, test.ci_high) == pytest.approx((low, high), rel=1e-9)
+    assert test.mean_a == 0.1797 and test.mean_difference == pytest.approx(x.mean() - 0.1797)
+    with pytest.raises(ValueError, match="finite"):
+        stats.tost_one_sample(x, math.nan, 0.05)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_one_sample_effects_inside_and_outside_the_margin(seed):
+    rng = np.random.default_rng(seed)
+    reference, margin = 0.1797, 0.05
+    inside = stats.tost_one_sample(reference + 0.01 + rng.normal(0, 0.005, 6), reference, margin)
+    outside = stats.tost_one_sample(reference - 0.10 + rng.normal(0, 0.005, 6), reference, margin)
+    wide = stats.tost_one_sample(reference + rng.normal(0, 0.08, 3), reference, margin)
+    assert inside.verdict == "equivalent" and inside.resolved_below < margin
+    assert outside.verdict == "different" and outside.ci_high < -margin
+    assert wide.verdict == "not resolved" and wide.resolved_below > margin
+
+
+def test_tost_level_at_the_margin_is_at_most_alpha():
+    # a true difference exactly at the margin: "equivalent" is a false claim; 3 pairs, as the studies
+    rng = np.random.default_rng(0)
+    hits = sum(stats.tost_one_sample(0.05 + rng.normal(0, 0.02, 3), 0.0, 0.05).verdict == "equivalent"
+               for _ in range(4000))
+    assert 0.03 < hits / 4000 <= 0.06  # the nominal 5 % (binomial sd 0.35 %)
+
+
+def test_direction_test_matches_scipys_one_sided_t_tests():
+    x = np.array([0.051, 0.060, 0.047, 0.066])
+    up, down = stats.direction_test(x, +1), stats.direction_test(-x, -1)
+    assert up.p_value == pytest.approx(sps.ttest_1samp(x, 0, alternative="greater").pvalue, rel=1e-9)
+    assert up.p_opposite == pytest.approx(sps.ttest_1samp(x, 0, alternative="less").pvalue, rel=1e-9)
+    assert down.p_value == pytest.approx(up.p_value, rel=1e-9)
+    low, high = sps.t.interval(0.90, 3, loc=x.mean(), scale=sps.sem(x))
+    assert (up.ci_low, up.ci_high) == pytest.approx((low, high), rel=1e-9)
+    assert up.verdict == down.verdict == "supported"
+    assert stats.direction_test(x, -1).verdict == "contradicted"
+    assert stats.direction_test(np.array([0.01, -0.02, 0.015]), +1).verdict == "not resolved"
+    assert stats.direction_test([0.1, 0.1, 0.1], +1).verdict == "supported"
+    for bad in ([1.0], [1.0, math.nan]):
+        with pytest.raises(ValueError):
+            stats.direction_test(bad)
+    with pytest.raises(ValueError, match="sign"):
+        stats.direction_test([1.0, 2.0], 0)
+
+
+def test_linear_fit_matches_scipy_linregress():
+    rng = np.random.default_rng(1)
+    x = rng.uniform(1, 5, 30)
+    y = 0.05 * x + rng.normal(0, 0.02, 30)
+    fit = stats.linear_fit(x, y)
+    ref = sps.linregress(x, y)
+    assert fit["beta"][1] == pytest.approx(ref.slope)
+    assert fit["ci95"][1] == pytest.approx(sps.t.ppf(0.975, 28) * ref.stderr)
+
+
+def test_block_coefficients_are_per_block_fits_and_resolve_through_block_offsets():
+    rng = np.random.default_rng(4)
+    ratios = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    offsets = rng.normal(0.0, 0.3, 3)  # a packing shifts all of its seed's heaps, far above the slope's effect
+    x = np.tile(ratios, 3)
+    blocks = np.repeat([0, 1, 2], 5)
+    y = 0.02 * x + offsets[blocks] + rng.normal(0.0, 0.004, 15)
+    labels, beta = stats.block_coefficients(x, y, blocks)
+    assert list(labels) == [0, 1, 2] and beta.shape == (3, 2)
+    for k in labels:
+        ref = sps.linregress(ratios, y[blocks == k])
+        assert beta[k] == pytest.approx([ref.intercept, ref.slope])
+    # balanced blocks: the mean slope is the fixed-effects (one intercept per block) slope
+    dummies = (blocks[:, None] == labels[None, :]).astype(float)
+    fixed, *_ = np.linalg.lstsq(np.column_stack([dummies, x]), y, rcond=None)
+    assert beta[:, 1].mean() == pytest.approx(fixed[-1])
+    # the slope is resolved over blocks, while pooling the heaps as independent does not resolve it
+    assert stats.direction_test(beta[:, 1], +1).verdict == "supported"
+    pooled = stats.linear_fit(x, y)
+    assert pooled["beta"][1] - pooled["ci95"][1] < 0
+    with pytest.raises(ValueError, match="do not determine"):
+        stats.block_coefficients([1.0, 1.0, 2.0, 2.0], [0.0, 1.0, 0.0, 1.0], [0, 0, 1, 1.5])
+
+
+def test_holm_adjustment():
+    p = np.array([0.01, 0.04, 0.03, 0.005, math.nan])
+    # sorted 0.005, 0.01, 0.03, 0.04, nan(=1): x5, x4, x3, x2, x1, made monotone
+    assert stats.holm(p) == pytest.approx([0.04, 0.09, 0.09, 0.025, 1.0])
+    assert (stats.holm(p) >= np.nan_to_num(p, nan=1.0)).all()
+    assert stats.holm([0.3]) == pytest.approx([0.3])
+
+
+def test_holm_keeps_the_family_wise_error_rate_under_the_global_null():
+    rng = np.random.default_rng(2)
+    p = rng.uniform(size=(4000, 10))  # 10 true null hypotheses per family
+    raw = (p < 0.05).any(axis=1).mean()
+    adjusted = np.mean([(stats.holm(row) < 0.05).any() for row in p])
+    assert raw > 0.35            # unadjusted: about 1 - 0.95^10 = 40 % of families claim something
+    assert adjusted <= 0.06      # Holm: at most 5 %

@@ -51,3 +51,11 @@ properties:
         type: object
         description: the paper's Cs (fraction) per Table 3 case id
         additionalProperties: {type: number, minimum: -1, maximum: 1}
+  claim_margins:
+    type: object
+    additionalProperties: false
+    description: margins (Cs as a fraction) of the equivalence tests of the claims of no effect
+    properties:
+      marginal: {type: number, exclusiveMinimum: 0, description: a Table 3 case other than density against identical ingredients}
+      stiffness: {type: number, exclusiveMinimum: 0, description: Cs at a stiffness factor against the grid's factor}
+      paper: {type: number, exclusiveMinimum: 0, description: a case against the paper's Cs}
