@@ -24,6 +24,7 @@ alpha: 0.05               # TOST level: the 90 % interval of the paired differen
 margins:
   angle_slicing_deg: 1.0         # the calibration's own tolerance
   angle_conefit_deg: 1.0
+  angle_lab_deg: 1.0             # the laboratory's 2H/D reading, the operator of the measured angle
   apex_height_mm: 1.0            # about half a particle diameter
   base_radius_mm: 1.5            # R, the area-equivalent outline radius seen from above (segregation)
   rolled_off_fraction: 0.005     # of the inserted particles

@@ -30,7 +30,8 @@ from post.repose_study import restitution_of, rolling_frictions, run_case
 VARIANTS = ("reference", "shortcut")
 #: observable -> (margin key, applies to mixtures only)
 OBSERVABLES = {
-    "angle_slicing_deg": False, "angle_conefit_deg": False, "apex_height_mm": False, "base_radius_mm": False,
+    "angle_slicing_deg": False, "angle_conefit_deg": False, "angle_lab_deg": False, "apex_height_mm": False,
+    "base_radius_mm": False,
     "rolled_off_fraction": False, "scattered_fraction": False, "Cs_plan_view": True, "Cs_volume": True,
 }
 COST = ("steps", "wall_time_s", "particle_steps_per_s", "timestep_s")
@@ -83,16 +84,17 @@ def procedure(tables: dict, variant: str) -> dict:
 
 def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> dict:
     """The compared observables of one heap (``run``: a ``repose_study.run_case`` result)."""
-    out = {"angle_slicing_deg": math.nan, "angle_conefit_deg": math.nan, "apex_height_mm": math.nan,
+    out = {"angle_slicing_deg": math.nan, "angle_conefit_deg": math.nan, "angle_lab_deg": math.nan,
+           "apex_height_mm": math.nan,
            "base_radius_mm": math.nan, "Cs_plan_view": math.nan, "Cs_volume": math.nan,
            "sand_fraction_inner": math.nan, "sand_fraction_outer": math.nan}
     n = run["n_inserted"]
     out["rolled_off_fraction"] = run["n_rolled_off"] / n
     out["scattered_fraction"] = run["n_scattered"] / n
-    if run["no_heap"]:
+    if run["no_slope"]:
         return out
     out.update(angle_slicing_deg=run["angle_slicing_deg"], angle_conefit_deg=run["angle_conefit_deg"],
-               apex_height_mm=1e3 * run["apex_height"])
+               angle_lab_deg=run["angle_lab_deg"], apex_height_mm=1e3 * run["apex_height"])
     positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r = positions[in_heap], radii[in_heap]
@@ -115,7 +117,7 @@ def run_variant(tables: dict, variant: str, case_id: str, seed: int, restitution
     run = run_case(tables, case_id, seed, restitution, runs_root, rolling, procedure=procedure(tables, variant))
     seg = tables["segregation"]
     return {"variant": variant, "case": case_id, "seed": seed, "workdir": run["workdir"],
-            "no_heap": run["no_heap"], "n_inserted": run["n_inserted"],
+            "no_slope": run["no_slope"], "n_inserted": run["n_inserted"],
             **{k: run[k] for k in COST}, **measure(run, case, seg["sand_material"], seg["cut_fraction"])}
 
 
@@ -144,10 +146,10 @@ def summarize(tables: dict, heap_jsons: list[str], variants: list[str] = ("short
             a, b = ref[observable].to_numpy(float), new[observable].to_numpy(float)
             ok = np.isfinite(a) & np.isfinite(b)
             row = {"variant": variant, "case": case, "observable": observable, "n_seeds": len(seeds), "n_pairs": int(ok.sum()),
-                   "n_excluded_no_heap": int((~ok).sum())}
+                   "n_excluded_no_slope": int((~ok).sum())}
             margin = spec["margins"][observable] * factor
             if ok.sum() < 2:
-                rows.append({**row, "margin": margin, "verdict": "no heap: not tested"})
+                rows.append({**row, "margin": margin, "verdict": "no slope: not tested"})
                 continue
             test = stats.tost_paired(a[ok], b[ok], margin, spec["alpha"])
             rows.append({**row, **{("mean_reference" if k == "mean_a" else "mean_shortcut" if k == "mean_b" else k): v
@@ -192,7 +194,7 @@ def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame,
                    "timestep_reference_s": float(ref["timestep_s"].iloc[0]),
                    "speedup_steps": float(stats.paired_ratio(new.loc[seeds, "steps"], ref.loc[seeds, "steps"])[0])}
             if not (np.isfinite(a).all() and np.isfinite(b).all() and spread > 0):
-                rows.append({**row, "verdict": "no heap: not tested"})
+                rows.append({**row, "verdict": "no slope: not tested"})
                 continue
             test = stats.tost_paired(a, b, spread, spec["alpha"])
             rows.append({**row, "mean_difference": test.mean_difference, "ci_low": test.ci_low,

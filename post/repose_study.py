@@ -3,10 +3,11 @@
     python -m post.repose_study heap      --scale S --case ID --seed K --restitution CSV... --runs DIR [--calibration JSON...] --out JSON
     python -m post.repose_study calibrate --scale S --case ID --restitution CSV... --runs DIR --out JSON
     python -m post.repose_study size      --scale S --restitution CSV... --runs DIR --out CSV --figure PNG
-    python -m post.repose_study summarize --scale S --heaps JSON... [--calibration JSON...] --out CSV --figure PNG
+    python -m post.repose_study summarize --scale S --heaps JSON... [--calibration JSON...] --out CSV --figure PNG --methods CSV
 
 One heap is one sample: the summary reports per case the mean over seeds with a 95 % interval
-(Student t).
+(Student t) of every operator's angle (slicing, slicing by the paper's circle rule, cone fit on
+the slicing band, the laboratory's 2H/D), and ``--methods`` the paired differences between them.
 """
 
 from __future__ import annotations
@@ -70,33 +71,50 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
     positions, radii, _ = repose.read_dump(workdir / "final.vtk")
     about = {"case": case_id, "seed": seed, "workdir": str(workdir),
              "rolling_friction": ";".join(f"{m}={v:.4g}" for m, v in rolling.items())}
-    try:
-        result = repose.measure_repose(positions, radii, disagreement_threshold_deg=rep["analysis"]["disagreement_deg"])
-    except ValueError as err:
-        # The particles spread into a layer with no connected body at the axis: a heap with no
-        # slope. Its angle is recorded as 0 (what a protractor would read), flagged as no_heap.
-        in_heap = int(repose.split_heap(positions, radii).sum())
-        return {**about, **summary, "no_heap": True, "no_heap_reason": str(err), "angle_slicing_deg": 0.0,
-                "angle_conefit_deg": 0.0, "methods_disagree": False, "apex_height": 0.0,
-                "n_heap": in_heap, "n_scattered": len(radii) - in_heap}
-    repose.plot_slicing(result, workdir / "slicing.png")
-    return {**about, **summary, "no_heap": False, **result.to_dict()}
+    # A heap without a slope (a layer, a plateau) is flagged, its angles null: never a number in a mean.
+    result = repose.measure_repose(positions, radii, disagreement_threshold_deg=rep["analysis"]["disagreement_deg"])
+    if not result.no_slope:
+        repose.plot_slicing(result, workdir / "slicing.png")
+    return {**about, **summary, **result.to_dict()}
 
 
-def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path, jobs: int = 1) -> dict:
-    """Rolling friction of a one-material case whose mean slicing angle matches the measured angle.
+ANGLE_KEYS = {"slicing": "angle_slicing_deg", "conefit": "angle_conefit_deg", "lab": "angle_lab_deg",
+              "slicing_c2max": "angle_slicing_c2max_deg"}
 
-    Each evaluation is the mean over the scale's seeds. A scan of ``rolling_friction_range``'s
-    ends and the table's value finds a bracketing pair; regula falsi (Illinois) then stops when
-    the mean angle is within ``angle_tolerance_deg`` of the target or after ``max_evaluations``.
-    When no scanned pair encloses the target, the result says so (status ``unreachable``, with
-    the reachable range) and reports no calibrated value. ``jobs`` heaps of one evaluation run
-    side by side (each on the scale's ranks).
+
+def _angle(run: dict, operator: str) -> float:
+    value = run.get(ANGLE_KEYS[operator])
+    return math.nan if value is None else float(value)
+
+
+def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: Path, jobs: int = 1,
+                      run=None) -> dict:
+    """Rolling friction of a one-material case whose mean angle matches the measured angle.
+
+    The angle is read by the operator the measurement was obtained with
+    (``operator`` in ``decks/measured/repose.yaml``: ``lab`` for the paper's
+    height-and-diameter reading). Each evaluation is the mean over the scale's
+    seeds (the same seeds at every rolling friction: paired). A scan of
+    ``rolling_friction_range``'s ends and the table's value finds a bracketing
+    pair; regula falsi (Illinois) then stops when the mean angle is within
+    ``angle_tolerance_deg`` of the target or after ``max_evaluations``. An
+    evaluation with a heap without a slope has no mean angle: it counts as
+    below any target (it has no flank), and the step next to it bisects. When no
+    scanned pair encloses the target, the result says so (status
+    ``unreachable``, with the reachable range) and reports no calibrated value.
+
+    The interval (``ci95``; ``ci95_seed_noise`` without the measurement's
+    uncertainty) is Fieller's inverse prediction (:mod:`post.calibration`) from
+    the heaps of the evaluations nearest the solution; an end that reaches the
+    range is None ("at least ..."). ``jobs`` heaps of one evaluation run side
+    by side. ``run`` replaces :func:`run_case` (same arguments), for tests.
     """
+    run = run or run_case
     rep, cal = tables["repose"], tables["repose"]["calibration"]
     case = next(c for c in rep["cases"] if c["id"] == case_id)
     (material,) = case["composition"]
-    target = tables["measured_repose"]["angles_deg"][case["measured"]]["value"]
+    measured = tables["measured_repose"]["angles_deg"][case["measured"]]
+    target, operator = measured["value"], measured["operator"]
     seeds = range(tables["scale"]["repose"]["seeds"])
     evaluations = []
 
@@ -104,15 +122,22 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
         args = [(tables, case_id, k, restitution, runs_root, {material: rf}) for k in seeds]
         if jobs > 1:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
-                runs = list(pool.map(run_case, *zip(*args)))
+                runs = list(pool.map(run, *zip(*args)))
         else:
-            runs = [run_case(*a) for a in args]
-        mean, ci = mean_ci95([r["angle_slicing_deg"] for r in runs])
-        evaluations.append({"rolling_friction": rf, "angle_slicing_deg": mean, "angle_slicing_ci95": ci,
-                            "angle_conefit_deg": float(np.mean([r["angle_conefit_deg"] for r in runs]))})
-        print(f"[calibrate {case_id}] rolling friction {rf:.4f}: slicing angle {mean:.2f} +- {ci:.2f} deg "
-              f"(target {target})", file=sys.stderr)
-        return mean - target
+            runs = [run(*a) for a in args]
+        angles = [_angle(r, operator) for r in runs]
+        n_flat = sum(bool(r.get("no_slope")) for r in runs)
+        mean, ci = mean_ci95(angles) if n_flat == 0 else (math.nan, math.nan)
+        evaluations.append({
+            "rolling_friction": rf, f"angle_{operator}_deg": mean, f"angle_{operator}_ci95": ci,
+            "n_no_slope": n_flat, "seeds": list(seeds), "angles": angles,
+            **{f"angle_{op}_deg": float(np.mean([_angle(r, op) for r in runs])) if n_flat == 0 else math.nan
+               for op in ANGLE_KEYS if op != operator},
+        })
+        shown = f"{mean:.2f} +- {ci:.2f} deg" if n_flat == 0 else f"no slope on {n_flat} of {len(runs)} heaps"
+        print(f"[calibrate {case_id}] rolling friction {rf:.4f}: {operator} angle {shown} (target {target})",
+              file=sys.stderr)
+        return mean - target if n_flat == 0 else -math.inf
 
     # A first scan: the range's ends and the table's value. Rolling resistance saturates, so the
     # angle need not grow monotonically up to the range's end: look for a bracketing pair.
@@ -120,22 +145,27 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
     table_value = tables["materials"]["materials"][material]["rolling_friction"]
     scan = sorted({lo, hi, table_value} if lo < table_value < hi else {lo, hi})
     values = [angle(x) for x in scan]
-    result = {"case": case_id, "material": material, "measured_deg": target, "range": [lo, hi]}
+    result = {"case": case_id, "material": material, "measured_deg": target, "operator": operator,
+              "range": [lo, hi]}
     pairs = [(scan[i], values[i], scan[i + 1], values[i + 1]) for i in range(len(scan) - 1)
-             if values[i] * values[i + 1] <= 0]
+             if values[i] * values[i + 1] <= 0 or (math.isinf(values[i]) and values[i + 1] > 0)]
     best = min(zip(scan, values), key=lambda p: abs(p[1]))
     if abs(best[1]) <= cal["angle_tolerance_deg"]:
         pairs = []  # the scan already hit the target
     elif not pairs:
-        reach = [min(values) + target, max(values) + target]
-        result.update(status="unreachable", rolling_friction=None,
-                      message=f"no rolling friction in [{lo}, {hi}] reaches {target} deg: the slicing angle "
-                              f"spans {reach[0]:.1f}-{reach[1]:.1f} deg at this scale")
+        finite = [v + target for v in values if math.isfinite(v)]
+        reach = f"{min(finite):.1f}-{max(finite):.1f} deg" if finite else "no slope at any value"
+        result.update(status="unreachable", rolling_friction=None, ci95=None, ci95_seed_noise=None,
+                      message=f"no rolling friction in [{lo}, {hi}] reaches {target} deg by the {operator} "
+                              f"operator: the angle spans {reach} at this scale")
     if pairs:
         lo, f_lo, hi, f_hi = pairs[0]
         side = 0
         while abs(best[1]) > cal["angle_tolerance_deg"] and len(evaluations) < cal["max_evaluations"]:
-            x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            if math.isfinite(f_lo) and math.isfinite(f_hi):
+                x = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            else:
+                x = 0.5 * (lo + hi)  # no slope at one end: its angle is not a number to interpolate
             f_x = angle(x)
             if abs(f_x) < abs(best[1]):
                 best = (x, f_x)
@@ -143,45 +173,115 @@ def calibrate_rolling(tables: dict, case_id: str, restitution: dict, runs_root: 
                 lo, f_lo = hi, f_hi
                 side = 0
             else:
-                f_lo = f_lo / 2 if side == -1 else f_lo  # Illinois: halve the retained end
+                f_lo = f_lo / 2 if side == -1 and math.isfinite(f_lo) else f_lo  # Illinois: halve the retained end
                 side = -1
             hi, f_hi = x, f_x
     if "status" not in result:
         converged = abs(best[1]) <= cal["angle_tolerance_deg"]
         result.update(status="calibrated" if converged else "not_converged", rolling_friction=best[0],
-                      angle_slicing_deg=best[1] + target,
-                      message=f"rolling friction {best[0]:.4f} gives {best[1] + target:.2f} deg (target {target})")
+                      **{f"angle_{operator}_deg": best[1] + target})
+        result.update(calibration_interval(evaluations, best[0], target, measured["uncertainty"],
+                                           cal["rolling_friction_range"]))
+        result["message"] = (f"rolling friction {best[0]:.4f} gives {best[1] + target:.2f} deg by the {operator} "
+                             f"operator (target {target}); {result['interval_text']}")
     result["evaluations"] = evaluations
     print(f"[calibrate {case_id}] {result['message']}", file=sys.stderr)
     return result
 
 
+def calibration_interval(evaluations: list[dict], best: float, target: float, target_sd: float,
+                         bounds: list[float]) -> dict:
+    """Fieller interval of the calibrated rolling friction from the evaluations nearest ``best``.
+
+    Uses the evaluations with a mean angle (no heap without a slope), the three
+    nearest ``best`` in rolling friction (at least two): local linearity, since
+    rolling resistance saturates over the whole range.
+    """
+    from post.calibration import inverse_prediction
+
+    usable = sorted((e for e in evaluations if e["n_no_slope"] == 0), key=lambda e: abs(e["rolling_friction"] - best))
+    near = usable[:3]
+    if len({e["rolling_friction"] for e in near}) < 2:
+        return {"ci95": None, "ci95_seed_noise": None, "interval_text": "no interval: fewer than two evaluations"}
+    x = np.concatenate([[e["rolling_friction"]] * len(e["angles"]) for e in near])
+    y = np.concatenate([e["angles"] for e in near])
+    seed = np.concatenate([e["seeds"] for e in near])
+    noise = inverse_prediction(x, y, seed, target, 0.0, tuple(bounds))
+    full = inverse_prediction(x, y, seed, target, target_sd, tuple(bounds))
+    return {"ci95": list(full.ci95), "ci95_seed_noise": list(noise.ci95), "interval_inputs": list(full.inputs),
+            "angle_slope_per_unit": full.slope, "angle_slope_se": full.slope_se,
+            "interval_text": "95 % interval (seed noise and the measurement's uncertainty): "
+                             + full.describe("rolling friction")
+                             + "; seed noise alone: " + noise.describe("rolling friction")}
+
+
 def summarize(tables: dict, heap_jsons: list[str], calibration_jsons: list[str] = ()) -> pd.DataFrame:
-    """Per case: rolling friction used, both angles (mean, 95 % interval), seeds, flags, calibration."""
-    runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
+    """Per case: rolling friction, every operator's angle (mean, 95 % interval), seeds, flags, calibration.
+
+    A case with a heap without a slope has no mean angle (NaN, ``n_no_slope`` > 0): dropping the
+    flat heaps would bias the mean upwards.
+    """
+    runs = heap_table(heap_jsons)
     by_material = {c["material"]: c for c in (json.loads(Path(p).read_text()) for p in calibration_jsons)}
+    measured = tables["measured_repose"]["angles_deg"]
     rows = []
     for case in tables["repose"]["cases"]:
         sub = runs[runs["case"] == case["id"]]
         if sub.empty:
             continue
-        slicing, slicing_ci = mean_ci95(sub["angle_slicing_deg"])
-        conefit, conefit_ci = mean_ci95(sub["angle_conefit_deg"])
-        rolling = sub["rolling_friction"].iloc[0]
+        n_flat = int(sub["no_slope"].sum())
+        angles = {}
+        for op, key in ANGLE_KEYS.items():
+            mean, ci = mean_ci95(sub[key]) if n_flat == 0 else (math.nan, math.nan)
+            angles[key], angles[key.replace("_deg", "_ci95")] = mean, ci
+        m = measured.get(case.get("measured") or "", {})
         rows.append({
-            "case": case["id"], "material": "+".join(case["composition"]), "rolling_friction": rolling,
-            "angle_slicing_deg": slicing, "angle_slicing_ci95": slicing_ci,
-            "angle_conefit_deg": conefit, "angle_conefit_ci95": conefit_ci,
-            "methods_disagree": bool(abs(slicing - conefit) > tables["repose"]["analysis"]["disagreement_deg"]),
-            "measured_deg": tables["measured_repose"]["angles_deg"].get(case.get("measured") or "", {}).get("value", math.nan),
-            "n_seeds": len(sub), "n_no_heap": int(sub["no_heap"].sum()), "n_inserted_mean": sub["n_inserted"].mean(),
-            "n_scattered_mean": sub["n_scattered"].mean(), "n_rolled_off_mean": sub["n_rolled_off"].mean(), "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(),
+            "case": case["id"], "material": "+".join(case["composition"]), "rolling_friction": sub["rolling_friction"].iloc[0],
+            **angles,
+            "methods_disagree": bool(abs(angles["angle_slicing_deg"] - angles["angle_conefit_deg"])
+                                     > tables["repose"]["analysis"]["disagreement_deg"]),
+            "n_methods_disagree": int(sub["methods_disagree"].sum()),
+            "measured_deg": m.get("value", math.nan), "measured_operator": m.get("operator", ""),
+            "n_seeds": len(sub), "n_no_slope": n_flat, "n_inserted_mean": sub["n_inserted"].mean(),
+            "n_scattered_mean": sub["n_scattered"].mean(), "n_rolled_off_mean": sub["n_rolled_off"].mean(),
+            "apex_height_mm_mean": 1e3 * sub["apex_height"].mean(), "lab_diameter_mm_mean": 1e3 * sub["lab_diameter"].mean(),
             "wall_time_s_mean": sub["wall_time_s"].mean(), "steps_mean": sub["steps"].mean(),
             "timestep_s": sub["timestep_s"].iloc[0], "particle_steps_per_s_mean": sub["particle_steps_per_s"].mean(),
             "ranks": int(sub["ranks"].iloc[0]),
             "calibration": ";".join(f"{m}={by_material.get(m, {}).get('status', 'table value')}" for m in case["composition"]),
             "calibration_message": " ".join(by_material.get(m, {}).get("message", "") for m in case["composition"]).strip(),
         })
+    return pd.DataFrame(rows)
+
+
+def heap_table(heap_jsons: list[str]) -> pd.DataFrame:
+    """One row per heap (the heap JSONs); a heap without a slope has NaN angles."""
+    runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
+    for key in ANGLE_KEYS.values():
+        runs[key] = pd.to_numeric(runs[key], errors="coerce")
+    return runs
+
+
+METHOD_PAIRS = [("slicing", "conefit"), ("slicing", "lab"), ("conefit", "lab"), ("slicing", "slicing_c2max")]
+
+
+def method_differences(runs: pd.DataFrame, threshold_deg: float) -> pd.DataFrame:
+    """Per case and pair of operators: the paired difference over heaps (mean, 95 % interval, sd).
+
+    ``runs``: :func:`heap_table`. Heaps without a slope are left out and counted. ``threshold_deg``:
+    the slicing/cone-fit disagreement threshold; ``share_beyond_threshold`` is the share of heaps
+    whose pair differs by more.
+    """
+    rows = []
+    for case, sub in runs.groupby("case", sort=False):
+        ok = sub[~sub["no_slope"].astype(bool)]
+        for a, b in METHOD_PAIRS:
+            diff = (ok[ANGLE_KEYS[a]] - ok[ANGLE_KEYS[b]]).to_numpy()
+            mean, ci = mean_ci95(diff) if len(diff) >= 2 else (math.nan, math.nan)
+            rows.append({"case": case, "pair": f"{a} - {b}", "mean_deg": mean, "ci95_deg": ci,
+                         "sd_deg": float(np.std(diff, ddof=1)) if len(diff) >= 2 else math.nan,
+                         "share_beyond_threshold": float(np.mean(np.abs(diff) > threshold_deg)) if len(diff) else math.nan,
+                         "n_heaps": len(diff), "n_no_slope": int(len(sub) - len(ok))})
     return pd.DataFrame(rows)
 
 
@@ -193,10 +293,10 @@ def size_study(tables: dict, restitution: dict, runs_root: Path) -> pd.DataFrame
         for seed in range(spec["seeds"]):
             run = run_case(tables, spec["case"], seed, restitution, runs_root, particles=n)
             rows.append({key: run.get(key) for key in (
-                "case", "seed", "rolling_friction", "n_requested", "n_inserted", "angle_slicing_deg", "angle_conefit_deg",
-                "apex_height", "no_heap", "t_settled_s", "wall_time_s", "steps", "particle_steps_per_s")})
-            print(f"[size study] {n} particles, seed {seed}: slicing {run['angle_slicing_deg']:.1f} deg, "
-                  f"cone fit {run['angle_conefit_deg']:.1f} deg, {run['wall_time_s']:.0f} s", file=sys.stderr)
+                "case", "seed", "rolling_friction", "n_requested", "n_inserted", *ANGLE_KEYS.values(),
+                "apex_height", "lab_diameter", "no_slope", "t_settled_s", "wall_time_s", "steps", "particle_steps_per_s")})
+            shown = ", ".join(f"{op} {_angle(run, op):.1f}" for op in ("slicing", "conefit", "lab"))
+            print(f"[size study] {n} particles, seed {seed}: {shown} deg, {run['wall_time_s']:.0f} s", file=sys.stderr)
     return pd.DataFrame(rows)
 
 
@@ -210,6 +310,7 @@ def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
     fig, (ax, ax_h) = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
     ax.plot(frame["n_inserted"], frame["angle_slicing_deg"], "o", label="circle slicing")
     ax.plot(frame["n_inserted"], frame["angle_conefit_deg"], "s", mfc="none", label="cone fit")
+    ax.plot(frame["n_inserted"], frame["angle_lab_deg"], "^", mfc="none", label="laboratory (2H/D)")
     ax.set(xscale="log", xlabel="particles in the heap", ylabel="angle of repose (deg)",
            title=f"{frame['case'].iloc[0]}, rolling friction {frame['rolling_friction'].iloc[0]}")
     ax.legend()
@@ -228,11 +329,14 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(6.0, 4.0), constrained_layout=True)
     x = np.arange(len(summary))
-    ax.errorbar(x - 0.1, summary["angle_slicing_deg"], yerr=summary["angle_slicing_ci95"], fmt="o", capsize=4,
-                label="circle slicing (paper's method)")
-    ax.errorbar(x + 0.1, summary["angle_conefit_deg"], yerr=summary["angle_conefit_ci95"], fmt="s", capsize=4,
-                label="cone fit (independent)")
-    ax.plot(x, summary["measured_deg"], "k*", ms=10, label="measured (paper)")
+    shown = (("angle_slicing_deg", "o", "circle slicing (paper's method)"),
+             ("angle_slicing_c2max_deg", "D", "slicing, paper's circle rule (max C2)"),
+             ("angle_conefit_deg", "s", "cone fit (slicing band)"),
+             ("angle_lab_deg", "^", "laboratory (2H/D)"))
+    for k, (key, marker, label) in enumerate(shown):
+        ax.errorbar(x + 0.12 * (k - 1.5), summary[key], yerr=summary[key.replace("_deg", "_ci95")], fmt=marker,
+                    capsize=3, mfc="none" if k else None, label=label)
+    ax.plot(x, summary["measured_deg"], "k*", ms=10, label="measured (paper; operator in the table)")
     ax.set_xticks(x, summary["case"])
     ax.set(ylabel="angle of repose (deg)", title="Funnel heaps: mean over seeds, 95 % interval")
     ax.legend(fontsize=8)
@@ -272,6 +376,7 @@ def main(argv: list[str] | None = None) -> int:
     s = sub.choices["summarize"]
     s.add_argument("--heaps", nargs="+", required=True)
     s.add_argument("--figure", required=True)
+    s.add_argument("--methods", required=True, help="paired differences between the operators (CSV)")
     s.add_argument("--calibration", nargs="*", default=[])
     args = parser.parse_args(argv)
     try:
@@ -292,6 +397,8 @@ def main(argv: list[str] | None = None) -> int:
         else:
             summary = summarize(tables, args.heaps, args.calibration)
             plot_summary(summary, Path(args.figure))
+            methods = method_differences(heap_table(args.heaps), tables["repose"]["analysis"]["disagreement_deg"])
+            write_csv(methods, args.methods)
             write_csv(summary, args.out)
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
         print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)

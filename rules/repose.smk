@@ -27,7 +27,8 @@ def repose_case(case_id):
 
 
 def repose_outputs():
-    return [f"{OUT}/repose/summary.csv", f"{OUT}/repose/angles.png", f"{OUT}/repose/angle_vs_particles.csv"]
+    return [f"{OUT}/repose/summary.csv", f"{OUT}/repose/method_differences.csv", f"{OUT}/repose/angles.png",
+            f"{OUT}/repose/angle_vs_particles.csv"]
 
 
 def calibrations_for(case_id):
@@ -64,7 +65,7 @@ rule repose_calibrate:
 
 
 rule repose_heap:
-    """One funnel heap (one case, one seed) and its angle of repose by both methods."""
+    """One funnel heap (one case, one seed) and its angle of repose by every operator."""
     output:
         f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json",
     input:
@@ -90,9 +91,10 @@ rule repose_heap:
 
 
 rule repose_summary:
-    """Angle of repose per case: mean over seeds with a 95 % interval, both methods."""
+    """Angle of repose per case: mean over seeds with a 95 % interval, every operator; their paired differences."""
     output:
         summary=f"{OUT}/repose/summary.csv",
+        methods=f"{OUT}/repose/method_differences.csv",
         figure=report(f"{OUT}/repose/angles.png", caption="captions/repose_angles.rst", category="Repose"),
     input:
         heaps=expand(f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json", case=REPOSE_CASES, seed=REPOSE_SEEDS),
@@ -105,7 +107,7 @@ rule repose_summary:
         f"{OUT}/logs/repose/summary.log",
     shell:
         "{PYTHON} -m post.repose_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input.heaps}"
-        " --calibration {input.calibration} --out {output.summary} --figure {output.figure} > {log} 2>&1"
+        " --calibration {input.calibration} --out {output.summary} --methods {output.methods} --figure {output.figure} > {log} 2>&1"
 
 
 rule repose_size_study:

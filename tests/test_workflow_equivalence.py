@@ -41,7 +41,7 @@ def test_every_case_and_observable_is_tested(smoke_run):
     expected = {(c, o) for c in tables["equivalence"]["cases"] for o in OBSERVABLES
                 if o not in mixture_only or c == "mixture"}
     assert set(zip(table["case"], table["observable"])) == expected
-    assert set(table["verdict"]) <= {"equivalent", "not resolved", "different", "no heap: not tested"}
+    assert set(table["verdict"]) <= {"equivalent", "not resolved", "different", "no slope: not tested"}
     assert (table["n_seeds"] == tables["scale"]["equivalence"]["seeds"]).all()
     factor = tables["scale"]["equivalence"]["margin_factor"]
     margins = table.set_index(["case", "observable"])["margin"]

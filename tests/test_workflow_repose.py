@@ -31,14 +31,24 @@ def smoke_run(tmp_path_factory, root):
 
 
 def test_summary_columns_and_seeds(smoke_run):
-    summary = pd.read_csv(smoke_run / "summary.csv")
-    for column in ("material", "rolling_friction", "angle_slicing_deg", "angle_slicing_ci95",
-                   "angle_conefit_deg", "measured_deg", "n_seeds"):
+    summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
+    for column in ("material", "rolling_friction", "angle_slicing_deg", "angle_slicing_ci95", "angle_lab_deg",
+                   "angle_slicing_c2max_deg", "angle_conefit_deg", "measured_deg", "measured_operator",
+                   "n_seeds", "n_no_slope"):
         assert column in summary
-    assert list(summary["case"]) == ["sand", "rubber", "mixture"]
+    assert list(summary.index) == ["sand", "rubber", "mixture"]
     assert (summary["n_seeds"] >= 3).all()
-    assert np.isfinite(summary["angle_slicing_deg"]).all() and (summary["angle_slicing_ci95"] > 0).all()
-    assert summary.set_index("case").loc["sand", "measured_deg"] == 31.1
+    # smoke sand heaps (1500 particles) are one or two layers high: flagged, never an angle
+    assert summary.loc["sand", "n_no_slope"] == summary.loc["sand", "n_seeds"]
+    assert summary.loc["sand", ["angle_slicing_deg", "angle_lab_deg", "angle_conefit_deg"]].isna().all()
+    sloped = summary[summary["n_no_slope"] == 0]
+    assert "mixture" in sloped.index
+    for key in ("angle_slicing_deg", "angle_lab_deg", "angle_conefit_deg", "angle_slicing_c2max_deg"):
+        assert np.isfinite(sloped[key]).all() and (sloped[key.replace("_deg", "_ci95")] > 0).all()
+    assert summary.loc["sand", "measured_deg"] == 31.1 and summary.loc["sand", "measured_operator"] == "lab"
+    methods = pd.read_csv(smoke_run / "method_differences.csv")
+    assert set(methods["pair"]) == {"slicing - conefit", "slicing - lab", "conefit - lab", "slicing - slicing_c2max"}
+    assert (methods.loc[methods["case"] == "sand", "n_heaps"] == 0).all()
 
 
 def test_every_heap_settled_with_particles_accounted_for(smoke_run):
@@ -56,13 +66,16 @@ def test_every_heap_settled_with_particles_accounted_for(smoke_run):
 def test_calibration_reports_its_outcome(smoke_run):
     cal = json.loads((smoke_run / "calibration" / "sand.json").read_text())
     # smoke heaps (1500 particles) are a few layers high: no rolling friction reaches 31.1 degrees
-    assert cal["status"] == "unreachable"
-    lo, hi = cal["evaluations"][0], cal["evaluations"][-1]  # the scan's first and last rolling friction
-    # with seeds, a higher rolling friction gives a higher angle
-    assert hi["rolling_friction"] > lo["rolling_friction"]
-    assert hi["angle_slicing_deg"] > lo["angle_slicing_deg"] + 3.0
+    assert cal["status"] == "unreachable" and cal["operator"] == "lab"
+    for evaluation in cal["evaluations"]:
+        # a heap without a slope gives no angle: never a placeholder number in a mean
+        if evaluation["n_no_slope"]:
+            assert evaluation["angle_lab_deg"] is None
+            assert all(a is None for a in evaluation["angles"])
+        else:
+            assert 0 < evaluation["angle_lab_deg"] < 90
     # a bracket's end is never reported as calibrated; the reachable range is
-    assert cal["rolling_friction"] is None and "reaches" in cal["message"] and "spans" in cal["message"]
+    assert cal["rolling_friction"] is None and "reaches" in cal["message"]
     summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
     assert summary.loc["sand", "calibration"] == "sand=unreachable"
     assert summary.loc["rubber", "calibration"] == "rubber=table value"

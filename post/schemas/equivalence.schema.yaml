@@ -30,11 +30,12 @@ properties:
   margins:
     type: object
     additionalProperties: false
-    required: [angle_slicing_deg, angle_conefit_deg, apex_height_mm, base_radius_mm, rolled_off_fraction,
+    required: [angle_slicing_deg, angle_conefit_deg, angle_lab_deg, apex_height_mm, base_radius_mm, rolled_off_fraction,
                scattered_fraction, Cs_plan_view, Cs_volume]
     properties:
       angle_slicing_deg: {type: number, exclusiveMinimum: 0}
       angle_conefit_deg: {type: number, exclusiveMinimum: 0}
+      angle_lab_deg: {type: number, exclusiveMinimum: 0}
       apex_height_mm: {type: number, exclusiveMinimum: 0}
       base_radius_mm: {type: number, exclusiveMinimum: 0}
       rolled_off_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}

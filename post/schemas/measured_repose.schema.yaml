@@ -10,8 +10,11 @@ properties:
     additionalProperties:
       type: object
       additionalProperties: false
-      required: [value, uncertainty, basis]
+      required: [value, uncertainty, operator, basis]
       properties:
         value: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 90}
+        # how the value was read off the heap: lab = atan(2H/D) from height and two diameters
+        # (post.repose.ruler_reading), slicing = the paper's circle slicing, conefit = a fitted cone
+        operator: {enum: [lab, slicing, conefit]}
         uncertainty: {type: number, minimum: 0}
         basis: {type: string}
