@@ -33,6 +33,11 @@ Workflow
 
    :func:`analyse_heap` runs them all.
 
+4. How much of Cs the heap's shape alone makes (cut-face radius against
+   R/2, composition by depth below the free surface, the same heap with
+   shuffled labels, Cs's sensitivity to R, the cut and the centre):
+   :mod:`post.segregation_geometry`.
+
 Which one is the paper's W?  The paper defines W as the "volumetric
 proportion of material A in the inner core / outer ring" but measures it as
 the area fraction of sand in a top-view photograph.  Its numbers are
