@@ -104,3 +104,19 @@ def test_editing_one_case_reruns_only_that_case(smoke_run):
 def test_an_unrelated_table_change_reruns_nothing(smoke_run):
     proc = dry_run_after_edit(smoke_run, "decks/segregation.yaml", "render_size: 1000", "render_size: 800")
     assert "Nothing to be done" in proc.stdout + proc.stderr, proc.stdout[-3000:]
+
+
+def test_type_1_is_ingredient_a(smoke_run):
+    """Cs is that of type 1; with the types swapped the equal-ingredients check still passes, so
+    the labels themselves are checked: type 1 carries A's density, type 2 B's, in every heap."""
+    import pyvista as pv
+
+    heaps = list((smoke_run / "results" / "smoke" / "parametric" / "heaps").glob("*/seed0.json"))
+    assert heaps
+    for path in heaps:
+        run = json.loads(path.read_text())
+        mesh = pv.read(smoke_run / run["workdir"] / "final.vtk")
+        t, r, m = (np.asarray(mesh.point_data[k]) for k in ("type", "radius", "mass"))
+        rho = m / (4 / 3 * np.pi * r**3)
+        assert np.median(rho[t == 1]) == pytest.approx(run["A"]["density"], rel=1e-6)
+        assert np.median(rho[t == 2]) == pytest.approx(run["B"]["density"], rel=1e-6)
