@@ -65,6 +65,11 @@ BAD_TABLES = {
                                            ["decks/scales/default.yaml", "equivalence.sweep_seeds", "9"]),
     "unknown heap neighbour bins": ("decks/repose.yaml", "neighbor_bins: cutoff", "neighbor_bins: cuttoff",
                                     ["decks/repose.yaml", "heap.neighbor_bins", "cuttoff"]),
+    "measured angle without its operator": ("decks/measured/repose.yaml", "uncertainty: 1.0, operator: lab, ",
+                                            "uncertainty: 1.0, ",
+                                            ["decks/measured/repose.yaml", "sand", "operator", "required"]),
+    "unknown angle operator": ("decks/measured/repose.yaml", "operator: lab", "operator: ruler",
+                               ["decks/measured/repose.yaml", "sand", "operator", "ruler"]),
     "parametric stiffness scale above 1": ("decks/scales/default.yaml", "stiffness_scale: 1.0e-3", "stiffness_scale: 2.0",
                                            ["decks/scales/default.yaml", "parametric.stiffness_scale"]),
 }
