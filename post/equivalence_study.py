@@ -4,6 +4,10 @@
     python -m post.equivalence_study summarize --scale S --heaps JSON... --out CSV --cost CSV --figure PNG [--variants V...] [--cases C...]
     python -m post.equivalence_study sweeps    --scale S --heaps JSON... --out CSV --limits CSV --figure PNG
 
+Unlike-pair rules (``pair_rules`` in ``decks/equivalence.yaml``): the same paired comparison with
+the sand-rubber pair values from another rule (``pair_rules-max`` ...), summarised by
+``summarize --variants pair_rules-...`` into ``results/equivalence/pair_rules.csv``.
+
 Every case and seed is run twice: with the repose table's heap block (the shortcuts) and with
 ``decks/equivalence.yaml``'s reference procedure, the same seed giving the same packing. Each
 observable is compared per seed (shortcut minus reference) by two one-sided tests against its
@@ -64,8 +68,8 @@ def procedure(tables: dict, variant: str) -> dict:
         return block
     for key, value in tables["equivalence"]["reference"].items():
         block[key] = {**block[key], **value} if isinstance(value, dict) else value
-    if variant == "reference":
-        return block
+    if variant == "reference" or pair_rule_of(variant):
+        return block  # an unlike-pair variant changes the materials, not the procedure
     setting = next((name for name in SWEPT if variant.startswith(f"{name}-")), None)
     try:
         value = float(variant[len(setting) + 1:]) if setting else None
@@ -110,8 +114,37 @@ def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> d
     return out
 
 
+PAIR_PROPERTIES = ("restitution", "sliding_friction", "rolling_friction")
+
+
+def pair_rule_of(variant: str) -> str | None:
+    """The unlike-pair rule of a ``pair_rules-<rule>`` variant (None for any other variant)."""
+    return variant[len("pair_rules-"):] if variant.startswith("pair_rules-") else None
+
+
+def pair_rule_variants(tables: dict) -> list[str]:
+    """The unlike-pair variants of ``decks/equivalence.yaml``'s ``pair_rules``."""
+    return [f"pair_rules-{rule}" for rule in tables["equivalence"]["pair_rules"]["rules"]]
+
+
+def with_pair_rule(tables: dict, rule: str) -> dict:
+    """``tables`` with every unlike-pair rule of ``PAIR_PROPERTIES`` set to ``rule`` (explicit
+    pair values in the materials table still override it)."""
+    out = copy.deepcopy(tables)
+    out["materials"]["pair_rules"] = {**out["materials"]["pair_rules"], **{k: rule for k in PAIR_PROPERTIES}}
+    return out
+
+
 def run_variant(tables: dict, variant: str, case_id: str, seed: int, restitution: dict, runs_root: Path) -> dict:
-    """One heap of one variant, measured; rolling friction is the materials table's value."""
+    """One heap of one variant, measured; rolling friction is the materials table's value.
+
+    A ``pair_rules-<rule>`` variant is the reference procedure with the sand-rubber pair values
+    from ``rule`` (``decks/materials.yaml``'s ``pair_rules`` replaced for restitution and both
+    frictions): the same seeds as the reference, so its heaps pair with the reference's.
+    """
+    rule = pair_rule_of(variant)
+    if rule:
+        tables = with_pair_rule(tables, rule)
     case = next(c for c in tables["repose"]["cases"] if c["id"] == case_id)
     rolling = rolling_frictions(tables, case, {})
     run = run_case(tables, case_id, seed, restitution, runs_root, rolling, procedure=procedure(tables, variant))

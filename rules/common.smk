@@ -2,7 +2,7 @@
 import sys
 
 from post.config import TableError, load_tables
-from post.equivalence_study import bisect_variants, sweep_variants
+from post.equivalence_study import bisect_variants, pair_rule_variants, sweep_variants
 
 SCALE = config.get("scale", "default")
 try:

@@ -9,6 +9,8 @@ SWEEP_CASE = EQUIVALENCE["sweeps"]["case"]
 SWEEP_SEEDS = list(range(TABLES["scale"]["equivalence"]["sweep_seeds"]))
 SWEEP_VARIANTS = [name for name, _, _ in sweep_variants(TABLES)]
 BISECT_VARIANTS = bisect_variants(TABLES)
+PAIR_RULE_CASE = EQUIVALENCE["pair_rules"]["case"]
+PAIR_RULE_VARIANTS = pair_rule_variants(TABLES)
 
 
 def equivalence_outputs():
@@ -23,6 +25,14 @@ rule equivalence:
         equivalence_outputs(),
 
 
+# The unlike-pair rules against the table's choice, on the reference heaps' seeds (paired):
+# `snakemake --cores 2 pair_rules` (about 50 min at the default scale for three rules).
+rule pair_rules:
+    input:
+        f"{OUT}/equivalence/pair_rules.csv",
+        f"{OUT}/equivalence/pair_rules.png",
+
+
 rule equivalence_heap:
     """One heap of one variant (shortcut or reference), one case, one seed, and its observables."""
     output:
@@ -32,12 +42,13 @@ rule equivalence_heap:
         "templates/_contact.j2",
         restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
     wildcard_constraints:
-        variant="shortcut|reference|(rayleigh_fraction|youngs_modulus_cap)-[0-9.e+-]+",
+        variant="shortcut|reference|(rayleigh_fraction|youngs_modulus_cap)-[0-9.e+-]+|pair_rules-[a-z_]+",
     params:
         case=lambda w: repose_case(w.case),
         heap=REPOSE["heap"],
         reference=lambda w: None if w.variant == "shortcut" else EQUIVALENCE["reference"],
         sweep=lambda w: w.variant if w.variant not in ("shortcut", "reference") else None,
+        pair_rules=lambda w: TABLES["materials"]["pair_rules"] if w.variant.startswith("pair_rules-") else None,
         funnel=REPOSE["funnel"],
         materials=study_params("materials"),
         analysis={k: SEGREGATION[k] for k in ("sand_material", "cut_fraction")},
@@ -111,3 +122,25 @@ rule equivalence_sweeps:
     shell:
         "{PYTHON} -m post.equivalence_study sweeps --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"
+
+
+rule equivalence_pair_rules:
+    """The sand-rubber pair values by other rules against the table's: paired TOST per observable."""
+    output:
+        table=f"{OUT}/equivalence/pair_rules.csv",
+        cost=f"{OUT}/equivalence/pair_rules_cost.csv",
+        figure=report(f"{OUT}/equivalence/pair_rules.png", caption="captions/pair_rules.rst", category="Equivalence"),
+    input:
+        expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json", seed=EQUIVALENCE_SEEDS),
+        expand(f"{OUT}/equivalence/heaps/{{variant}}/{PAIR_RULE_CASE}/seed{{seed}}.json",
+               variant=PAIR_RULE_VARIANTS, seed=SWEEP_SEEDS),
+    params:
+        alpha=EQUIVALENCE["alpha"],
+        margins=EQUIVALENCE["margins"],
+        factor=TABLES["scale"]["equivalence"]["margin_factor"],
+    log:
+        f"{OUT}/logs/equivalence/pair_rules.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
+        " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/equivalence.yaml
 type: object
 additionalProperties: false
-required: [reference, bisect, cases, alpha, margins, sweeps]
+required: [reference, bisect, cases, alpha, margins, sweeps, pair_rules]
 properties:
   reference:
     type: object
@@ -42,6 +42,16 @@ properties:
       scattered_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       Cs_plan_view: {type: number, exclusiveMinimum: 0}
       Cs_volume: {type: number, exclusiveMinimum: 0}
+  pair_rules:
+    type: object
+    additionalProperties: false
+    required: [case, rules]
+    properties:
+      case: {type: string}
+      rules:
+        type: array
+        minItems: 1
+        items: {enum: [min, max, mean, geometric_mean, harmonic_mean]}
   sweeps:
     type: object
     additionalProperties: false
