@@ -1,0 +1,36 @@
+# Thresholds of the measured-data diagnosis (post/diagnosis.py), stated once; schema
+# post/schemas/diagnosis.schema.yaml. Every value is a choice; the reason is beside it.
+#
+# | threshold            | value | used by                  | meaning                                            |
+# |----------------------|-------|--------------------------|----------------------------------------------------|
+# | discrepancy_p        | 0.01  | name_cause               | baseline chi2 p-value below which it is wrong      |
+# | flag_z               | 3     | residuals                | |z| above which a measurement is listed             |
+# | decisive_log10_bayes | 2     | name_cause               | log10 Bayes factor of "decisive" evidence          |
+# | min_heldout_gain     | 1.5   | name_cause               | held-out rms(z) of baseline / of the fitted model  |
+# | confidence           | 0.95  | fit_parameter            | level of the fitted parameter's interval           |
+
+# One chi-square test per dataset: an adequate baseline is sent on to the candidates 1 time in
+# 100. Strict because what follows names a physical cause; the candidate step then guards again
+# (decisive evidence AND better held-out predictions).
+discrepancy_p: 0.01
+
+# Descriptive only (the decision rests on the chi-square): |z| > 3 happens by chance with
+# probability 0.0027 per measurement, so a flag list of a dozen adequate measurements is empty 97
+# times in 100.
+flag_z: 3.0
+
+# Jeffreys' "decisive" evidence, a Bayes factor above 100 (Kass and Raftery's "very strong",
+# 2 ln BF > 10, is log10 BF > 2.17). The Bayes factor already pays for the extra parameter
+# (log10 of the share of its range the data allow), so no further penalty is added. Also the margin
+# by which the best candidate must beat the runner-up to be named rather than "not separated".
+decisive_log10_bayes: 2.0
+
+# The fitted candidate must predict the measurements held out of its fit better than the baseline:
+# the rms of their standardised residuals must fall by a third (the mean square by 2.25). A correct
+# candidate has a held-out rms near 1, so this asks for a held-out condition where the baseline is
+# off by more than about one noise unit; a candidate that does not move the held-out quantities
+# predicts what the baseline does, gain 1.
+min_heldout_gain: 1.5
+
+# Level of the fitted parameter's interval: -2 ln L within chi2_1(0.95) = 3.84 of its minimum.
+confidence: 0.95

@@ -1,0 +1,425 @@
+"""post.diagnosis on planted problems: the "simulation" is a known function of a candidate's parameter
+plus Gaussian seed noise, generated here; the diagnosis only ever sees the per-seed values and the
+measured values, never the truth.
+
+The planted world: heaps at five rubber fractions, two measured observables at each (an angle in deg
+and Cs), so ten measurements. Candidate A (a cohesion-like parameter on [0, 1], baseline 0) raises
+the angle in proportion to the rubber fraction; candidate B (a density on [600, 1800] kg/m3, baseline
+1100) acts on Cs only. Seed noise 0.8 deg and 0.03; measurement uncertainties 0.5 deg and 0.02.
+
+Rates measured on planted datasets are printed (pytest -s) and asserted within their binomial bounds.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from post import diagnosis as dg
+from post.tables import TableError
+
+FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
+QUANTITIES = tuple((obs, c) for obs in ("angle", "Cs") for c in FRACTIONS)   # one per measurement
+SEED_SD = {"angle": 0.8, "Cs": 0.03}
+MEASURED_SD = {"angle": 0.5, "Cs": 0.02}
+SEEDS = 4
+
+
+@pytest.fixture(scope="module")
+def thresholds(root):
+    return dg.load_thresholds(root / "decks" / "diagnosis.yaml")
+
+
+# --------------------------------------------------------------------------- the planted world
+
+
+@dataclass(frozen=True)
+class Physics:
+    """A candidate's known response: ``shift(obs, c, x)`` added to the baseline's expected value."""
+
+    name: str
+    low: float
+    high: float
+    baseline: float
+    n_spaced: int
+
+    def shift(self, obs: str, c: float, x: float) -> float:
+        if self.name in ("A", "A_twin"):   # raises the angle, more with more rubber; never lowers it
+            return (10.0 * x - 3.0 * x**2) * c if obs == "angle" else 0.0
+        if self.name == "B":               # Cs only
+            return 0.4 * (x - 1100.0) / 500.0 * c * (1 - c) if obs == "Cs" else 0.0
+        if self.name == "C":               # the angle, linear in x
+            return 5.0 * x * c if obs == "angle" else 0.0
+        if self.name == "D":               # A's angles, and Cs raised near the 50/50 heap
+            return (10.0 * x - 3.0 * x**2) * c if obs == "angle" else 0.1 * x * np.exp(-(((c - 0.5) / 0.15) ** 2))
+        if self.name == "flat_end":        # the angle, flat in x at the range's top
+            return -3.0 * (1.0 - x) ** 2 * c if obs == "angle" else 0.0
+        raise KeyError(self.name)
+
+    def design(self) -> dg.Design:
+        return dg.design_points(self.low, self.high, self.n_spaced, include=self.baseline)
+
+
+A = Physics("A", 0.0, 1.0, 0.0, 6)
+A_TWIN = Physics("A_twin", 0.0, 1.0, 0.0, 6)
+B = Physics("B", 600.0, 1800.0, 1100.0, 5)
+C = Physics("C", 0.0, 1.0, 0.0, 6)
+D = Physics("D", 0.0, 1.0, 0.0, 6)
+FLAT_END = Physics("flat_end", 0.0, 1.0, 1.0, 6)
+
+
+def baseline_value(obs: str, c: float) -> float:
+    return 31.0 + 4.0 * c if obs == "angle" else 0.05 + 0.6 * c * (1 - c)
+
+
+def expected(quantities, physics: Physics | None = None, x: float | None = None) -> np.ndarray:
+    """(N,) the model's expected values: the baseline, or ``physics`` at ``x``."""
+    return np.array([baseline_value(o, c) + (physics.shift(o, c, x) if physics else 0.0) for o, c in quantities])
+
+
+def simulate(rng, quantities, physics=None, x=None, seeds=SEEDS) -> list[np.ndarray]:
+    """Per-seed values of every quantity: the expected value plus Gaussian seed noise."""
+    mean = expected(quantities, physics, x)
+    return [m + rng.normal(0.0, SEED_SD[o], seeds) for m, (o, _) in zip(mean, quantities)]
+
+
+def measure(rng, quantities, truth: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    u = np.array([MEASURED_SD[o] for o, _ in quantities])
+    return truth + rng.normal(0.0, u), u
+
+
+def surrogates_of(rng, physics: Physics, quantities=QUANTITIES, baseline_samples=None, seeds=SEEDS):
+    """The design's runs of a candidate (the shared baseline runs at its baseline point) and one
+    surrogate per quantity."""
+    design = physics.design()
+    runs = [baseline_samples if (baseline_samples is not None and x == physics.baseline)
+            else simulate(rng, quantities, physics, x, seeds) for x in design.points]
+    return design, [dg.fit_surrogate(design.points, [run[i] for run in runs], log_x=design.log)
+                    for i in range(len(quantities))]
+
+
+def diagnose(rng, measured, u, candidates, thresholds, held_out=(0.9,)):
+    """The whole diagnosis of one dataset from fresh simulations: baseline residuals, candidates, decision."""
+    baseline_runs = simulate(rng, QUANTITIES)
+    base = dg.residuals(measured, u, baseline_runs, flag_z=thresholds.flag_z)
+    held_in = dg.held_in_by_condition([c for _, c in QUANTITIES], held_out)
+    results = []
+    for physics in candidates:
+        design, surrogates = surrogates_of(rng, physics, baseline_samples=baseline_runs)
+        results.append(dg.assess_candidate(physics.name, surrogates, measured, u, held_in, design, thresholds))
+    return base, results, dg.name_cause(base, results, thresholds)
+
+
+# --------------------------------------------------------------------------- thresholds table
+
+
+def test_thresholds_table_loads_and_rejects_bad_values(root, tmp_path, thresholds):
+    assert thresholds.discrepancy_p == 0.01 and thresholds.decisive_log10_bayes == 2.0
+    assert thresholds.delta_chi2 == pytest.approx(3.8415, abs=1e-4)
+    text = (root / "decks" / "diagnosis.yaml").read_text()
+    bad = tmp_path / "diagnosis.yaml"
+    bad.write_text(text.replace("min_heldout_gain: 1.5", "min_heldout_gain: 0.8"))
+    with pytest.raises(TableError, match="min_heldout_gain"):
+        dg.load_thresholds(bad)
+    bad.write_text(text.replace("flag_z: 3.0", "flag_z: \"3\""))
+    with pytest.raises(TableError, match="flag_z"):
+        dg.load_thresholds(bad)
+
+
+# --------------------------------------------------------------------------- (a) residuals
+
+
+def test_residuals_match_a_hand_computation_and_scipy():
+    measured, u = [30.0, 0.40, 12.0], [0.5, 0.02, 1.0]
+    sims = [[31.0, 32.0, 30.0], [0.40, 0.44], [12.0, 13.0, 14.0, 15.0]]
+    r = dg.residuals(measured, u, sims, flag_z=1.3)
+    # by hand: mean, sd (n - 1), and the MEAN's uncertainty sd / sqrt(n)
+    z0 = (31.0 - 30.0) / np.sqrt(0.5**2 + 1.0**2 / 3)
+    sd1 = np.sqrt(2 * 0.02**2)
+    z1 = (0.42 - 0.40) / np.sqrt(0.02**2 + sd1**2 / 2)
+    sd2 = np.std([12, 13, 14, 15], ddof=1)
+    z2 = (13.5 - 12.0) / np.sqrt(1.0 + sd2**2 / 4)
+    assert r.z == pytest.approx([z0, z1, z2], rel=1e-12)
+    assert r.sim_sd == pytest.approx([1.0, sd1, sd2], rel=1e-12)
+    assert r.sim_se == pytest.approx([1 / np.sqrt(3), sd1 / np.sqrt(2), sd2 / 2], rel=1e-12)
+    assert r.chi2 == pytest.approx(z0**2 + z1**2 + z2**2, rel=1e-12)
+    assert r.dof == 3
+    assert r.p_value == pytest.approx(sps.chi2.sf(r.chi2, 3), rel=1e-12)
+    # flagged beyond 1.3: only measurement 0 (z0 = 1.309; z2 = 1.257), simulation above the measurement
+    assert [(f.index, f.sign) for f in r.flagged] == [(0, 1)]
+    assert r.flagged[0].difference == pytest.approx(1.0)
+
+
+def test_residuals_refuse_a_one_seed_measurement_and_bad_uncertainties():
+    with pytest.raises(ValueError, match=r"measurement 1: simulated with 1 seed.*at least 2 seeds"):
+        dg.residuals([1.0, 2.0], [0.1, 0.1], [[1.0, 1.1], [2.0]], flag_z=3.0)
+    with pytest.raises(ValueError, match="uncertainty must be positive"):
+        dg.residuals([1.0], [0.0], [[1.0, 1.1]], flag_z=3.0)
+    with pytest.raises(ValueError, match="2 measurements but simulated samples for 1"):
+        dg.residuals([1.0, 2.0], [0.1, 0.1], [[1.0, 1.1]], flag_z=3.0)
+
+
+# --------------------------------------------------------------------------- design and surrogate
+
+
+def test_design_states_its_points():
+    d = dg.design_points(0.0, 1.0, 6, include=0.0)
+    assert d.points == pytest.approx(np.linspace(0, 1, 6)) and not d.log      # baseline at an end: no extra point
+    d = dg.design_points(600.0, 1800.0, 4, include=1100.0)
+    assert d.points == pytest.approx([600, 1000, 1100, 1400, 1800])           # the baseline added
+    d = dg.design_points(1.0, 1e4, 5, include=100.0)
+    assert d.log and d.points == pytest.approx([1, 10, 100, 1000, 1e4])       # decades: log-spaced
+    assert "log-spaced" in d.describe()
+    with pytest.raises(ValueError, match="outside the design range"):
+        dg.design_points(0.0, 1.0, 5, include=2.0)
+    with pytest.raises(ValueError, match="positive range"):
+        dg.design_points(0.0, 1.0, 5, include=0.5, log=True)
+
+
+def _quadratic(x):
+    return 2.0 + 3.0 * x - 1.5 * x**2
+
+
+def test_surrogate_recovers_a_known_quadratic_within_its_intervals():
+    rng = np.random.default_rng(11)
+    x = np.linspace(0.0, 2.0, 6)
+    samples = [_quadratic(xi) + rng.normal(0, 0.3, 4) for xi in x]
+    s = dg.fit_surrogate(x, samples)
+    grid = np.linspace(0, 2, 9)
+    low, high = s.interval(grid)
+    assert ((low < _quadratic(grid)) & (_quadratic(grid) < high)).all()
+    assert s.dof == 18 and s.pooled_sd == pytest.approx(0.3, rel=0.4)
+    # the pooled sd is that of the per-seed values about their point means
+    assert s.pooled_sd**2 == pytest.approx(np.mean([np.var(v, ddof=1) for v in samples]), rel=1e-12)
+    assert s.lack_of_fit_p > 0.01
+
+
+def test_surrogate_prediction_interval_coverage_is_95_percent():
+    rng = np.random.default_rng(12)
+    x = np.linspace(0.0, 2.0, 6)
+    at = np.array([0.0, 0.7, 1.3, 2.0])   # design ends (the widest) and between points
+    draws = 400
+    covered = np.zeros(len(at))
+    for _ in range(draws):
+        s = dg.fit_surrogate(x, [_quadratic(xi) + rng.normal(0, 0.3, 4) for xi in x])
+        low, high = s.interval(at)
+        covered += (low < _quadratic(at)) & (_quadratic(at) < high)
+    lo, hi = sps.binom.interval(0.999, draws, 0.95)
+    print(f"\nsurrogate 95 % interval coverage over {draws} draws at x = {at}: {covered / draws}")
+    assert ((lo <= covered) & (covered <= hi)).all()
+
+
+def test_surrogate_refusals_and_lack_of_fit():
+    x = np.linspace(0.0, 1.0, 3)
+    with pytest.raises(ValueError, match="3 coefficients and needs at least 4 design points"):
+        dg.fit_surrogate(x, [[1.0, 1.1]] * 3)
+    with pytest.raises(ValueError, match="at least 2 are needed"):
+        dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0, 1.1], [1.0], [1.0, 1.2], [1.0, 0.9]])
+    # a cubic response through a quadratic surrogate with little noise: the lack of fit is found
+    rng = np.random.default_rng(13)
+    x = np.linspace(-1.0, 1.0, 7)
+    s = dg.fit_surrogate(x, [4 * xi**3 + rng.normal(0, 0.05, 4) for xi in x])
+    assert s.lack_of_fit_p < 1e-6
+
+
+def test_log_surrogate_follows_a_response_linear_in_log_x():
+    rng = np.random.default_rng(14)
+    d = dg.design_points(10.0, 1e4, 5, include=10.0)
+    s = dg.fit_surrogate(d.points, [np.log10(x) + rng.normal(0, 0.05, 3) for x in d.points], degree=1, log_x=d.log)
+    low, high = s.interval([30.0, 3000.0])
+    assert (low < np.log10([30.0, 3000.0])).all() and (np.log10([30.0, 3000.0]) < high).all()
+
+
+def test_held_out_by_condition_takes_every_observable_of_the_condition():
+    mask = dg.held_in_by_condition([c for _, c in QUANTITIES], [0.9])
+    assert [q for q, keep in zip(QUANTITIES, mask) if not keep] == [("angle", 0.9), ("Cs", 0.9)]
+    with pytest.raises(ValueError, match="match no measurement"):
+        dg.held_in_by_condition([0.1, 0.3], [0.5])
+    with pytest.raises(ValueError, match="nothing is left to fit"):
+        dg.held_in_by_condition([0.1, 0.1], [0.1])
+
+
+# --------------------------------------------------------------------------- (c) fit_parameter
+
+
+def test_fit_parameter_coverage_on_planted_datasets(thresholds):
+    rng = np.random.default_rng(21)
+    truth = 0.6
+    datasets, covered, widths = 200, 0, []
+    all_in = np.ones(len(QUANTITIES), dtype=bool)
+    for _ in range(datasets):
+        design, surrogates = surrogates_of(rng, A)
+        measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, A, truth))
+        fit = dg.fit_parameter(surrogates, measured, u, all_in, design, confidence=thresholds.confidence)
+        covered += fit.low <= truth <= fit.high
+        widths.append(fit.high - fit.low)
+    lo, _ = sps.binom.interval(0.999, datasets, 0.95)
+    print(f"\nfit_parameter: planted {truth} inside the 95 % interval in {covered}/{datasets} datasets "
+          f"(median width {np.median(widths):.3f}; binomial 99.9 % low end {lo:.0f})")
+    assert covered >= 0.9 * datasets
+    assert covered >= lo
+
+
+def test_fit_parameter_one_sided_when_the_truth_is_at_a_flat_range_end(thresholds):
+    rng = np.random.default_rng(22)
+    all_in = np.ones(len(QUANTITIES), dtype=bool)
+    draws, kinds = 100, []
+    for _ in range(draws):
+        design, surrogates = surrogates_of(rng, FLAT_END)
+        measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, FLAT_END, 1.0))
+        fit = dg.fit_parameter(surrogates, measured, u, all_in, design, confidence=thresholds.confidence)
+        kinds.append(fit.kind)
+        if fit.kind == "lower bound":
+            assert fit.high == 1.0 and fit.low < 1.0
+    one_sided = kinds.count("lower bound")
+    print(f"\nflat response, truth at the range's top: one-sided (lower bound, up to the top) in "
+          f"{one_sided}/{draws}, otherwise {sorted(set(kinds) - {'lower bound'})}")
+    # not the 97.5 % of a boundary truth with exact surrogates: the fit absorbs part of the surrogate's
+    # noise where the true response is flat (4 seeds per design point; with 64 seeds it is 95 %)
+    assert one_sided >= 0.75 * draws
+    assert "upper bound" not in kinds and "unconstrained" not in kinds
+
+
+def test_fit_parameter_two_sided_for_an_interior_truth(thresholds):
+    rng = np.random.default_rng(23)
+    design, surrogates = surrogates_of(rng, A)
+    measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, A, 0.6))
+    fit = dg.fit_parameter(surrogates, measured, u, np.ones(10, bool), design, confidence=thresholds.confidence)
+    assert fit.kind == "two-sided" and fit.connected
+    assert 0.0 < fit.low < 0.6 < fit.high < 1.0
+
+
+# --------------------------------------------------------------------------- (d) A's physics planted
+
+
+def test_planted_candidate_is_named_and_the_other_is_not(thresholds):
+    for seed in range(5):
+        rng = np.random.default_rng(100 + seed)
+        measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, A, 0.6))
+        base, (ra, rb), decision = diagnose(rng, measured, u, [A, B], thresholds)
+        print(f"\nseed {seed}: baseline chi2 {base.chi2:.1f}/{base.dof} p {base.p_value:.1e}; "
+              f"A log10 BF {ra.evidence.log10_bayes:.1f} x {ra.fit.best:.3f} [{ra.fit.low:.3f}, {ra.fit.high:.3f}] "
+              f"gain {ra.heldout.gain:.2f}; B log10 BF {rb.evidence.log10_bayes:.2f} gain {rb.heldout.gain:.2f}")
+        assert base.p_value < thresholds.discrepancy_p
+        assert base.flagged and all(f.sign == -1 for f in base.flagged)        # the baseline is too low
+        assert ra.evidence.log10_bayes >= thresholds.decisive_log10_bayes
+        assert rb.evidence.log10_bayes < thresholds.decisive_log10_bayes
+        assert ra.heldout.gain > 2.0
+        assert ra.fit.low <= 0.6 <= ra.fit.high
+        assert decision.named_cause == "A" and decision.reason == dg.NAMED
+        assert decision.named_cause != "B"
+        assert [v.name for v in decision.verdicts] == ["A", "B"]
+
+
+def test_two_candidates_of_the_same_physics_are_not_separated(thresholds):
+    rng = np.random.default_rng(31)
+    measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, A, 0.6))
+    _, _, decision = diagnose(rng, measured, u, [A, A_TWIN, B], thresholds)
+    assert decision.named_cause is None and decision.reason == dg.NOT_SEPARATED
+    assert {decision.verdicts[0].name, decision.runner_up} == {"A", "A_twin"}
+    assert decision.log10_margin < thresholds.decisive_log10_bayes
+
+
+# --------------------------------------------------------------------------- (e) null data
+
+
+def test_null_data_give_no_significant_discrepancy(thresholds):
+    rng = np.random.default_rng(41)
+    draws, false_alarms, decisive, named = 200, 0, 0, 0
+    for _ in range(draws):
+        measured, u = measure(rng, QUANTITIES, expected(QUANTITIES))
+        _, results, decision = diagnose(rng, measured, u, [A, B], thresholds)
+        false_alarms += decision.reason != dg.NO_DISCREPANCY
+        named += decision.named_cause is not None
+        decisive += any(r.evidence.log10_bayes >= thresholds.decisive_log10_bayes for r in results)
+    print(f"\nnull data, {draws} draws: discrepancy found in {false_alarms} ({false_alarms / draws:.1%}; "
+          f"nominal {thresholds.discrepancy_p:.0%}), a candidate with decisive evidence in {decisive}, named {named}")
+    assert false_alarms <= 0.10 * draws
+    assert decisive <= 0.05 * draws
+    assert named == 0
+
+
+# --------------------------------------------------------------------------- (f) no candidate can do it
+
+
+def test_a_discrepancy_no_candidate_produces_is_not_explained(thresholds):
+    for seed in range(3):
+        rng = np.random.default_rng(200 + seed)
+        # every angle 2 deg below the baseline: A can only raise angles, B does not touch them
+        truth = expected(QUANTITIES) - np.array([2.0 if o == "angle" else 0.0 for o, _ in QUANTITIES])
+        measured, u = measure(rng, QUANTITIES, truth)
+        base, (ra, rb), decision = diagnose(rng, measured, u, [A, B], thresholds)
+        assert base.p_value < thresholds.discrepancy_p
+        assert ra.fit.kind == "upper bound" and ra.fit.best < 0.05          # pinned at the baseline end
+        assert ra.evidence.log10_bayes < 0 and rb.evidence.log10_bayes < thresholds.decisive_log10_bayes
+        assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
+
+
+def test_decisive_evidence_that_fails_the_held_out_condition_is_not_named(thresholds):
+    rng = np.random.default_rng(51)
+    # A's physics at the held-in fractions, the baseline's at the held-out 0.9
+    truth = np.where([c == 0.9 for _, c in QUANTITIES], expected(QUANTITIES), expected(QUANTITIES, A, 0.6))
+    measured, u = measure(rng, QUANTITIES, truth)
+    base, (ra, _), decision = diagnose(rng, measured, u, [A, B], thresholds)
+    print(f"\nA decisive on the held-in data (log10 BF {ra.evidence.log10_bayes:.1f}), "
+          f"held-out gain {ra.heldout.gain:.2f}")
+    assert ra.evidence.log10_bayes >= thresholds.decisive_log10_bayes
+    assert ra.heldout.gain < thresholds.min_heldout_gain
+    assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
+
+
+def test_bayes_factor_penalises_the_range_of_an_idle_parameter(thresholds):
+    """On data the baseline explains, a candidate's log10 BF is about log10(posterior width / range):
+    the wider the range it could be tuned over, the more negative."""
+    rng = np.random.default_rng(61)
+    measured, u = measure(rng, QUANTITIES, expected(QUANTITIES))
+    all_in = np.ones(10, bool)
+    narrow = Physics("C", 0.0, 1.0, 0.0, 6)
+    wide = Physics("C", 0.0, 4.0, 0.0, 6)
+    out = []
+    for physics in (narrow, wide):
+        design, surrogates = surrogates_of(np.random.default_rng(62), physics)
+        out.append(dg.evidence(surrogates, measured, u, all_in, design))
+    assert out[0].log10_bayes < 0 and out[1].log10_bayes < out[0].log10_bayes - 0.3
+    assert all(e.log10_occam < 0 for e in out)
+
+
+# --------------------------------------------------------------------------- (g) next measurement
+
+
+def test_next_measurement_weighs_the_difference_by_the_noise():
+    preds = {"A": ([1.0, 2.0, 3.0], [0.0, 0.0, 0.0]), "B": ([1.0, 2.5, 5.0], [0.0, 0.0, 0.0])}
+    pair, ranked = dg.next_measurement(preds, ["c0", "c1", "c2"], noise=[0.1, 0.1, 10.0])
+    assert pair == ("A", "B")
+    assert [p.condition for p in ranked] == ["c1", "c2", "c0"]
+    assert ranked[0].separation == pytest.approx(5.0)
+    _, ranked = dg.next_measurement(preds, ["c0", "c1", "c2"], noise=0.1)
+    assert ranked[0].condition == "c2" and ranked[0].separation == pytest.approx(20.0)
+
+
+def test_next_measurement_finds_where_two_fitted_candidates_part(thresholds):
+    """A and D raise the angles alike, so angle data cannot tell them apart; D also raises Cs near the
+    50/50 heap. Fitted to angles only, the measurement that separates them is Cs at 0.5."""
+    rng = np.random.default_rng(71)
+    angles = tuple(q for q in QUANTITIES if q[0] == "angle")
+    measured, u = measure(rng, angles, expected(angles, A, 0.6))
+    possible = tuple((o, c) for o in ("angle", "Cs") for c in (0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8))
+    noise = np.array([MEASURED_SD[o] for o, _ in possible])
+    predictions, fitted = {}, {}
+    for physics in (A, D):
+        design, surrogates = surrogates_of(rng, physics, angles, seeds=8)
+        fit = dg.fit_parameter(surrogates, measured, u, np.ones(len(angles), bool), design,
+                               confidence=thresholds.confidence)
+        _, at_possible = surrogates_of(rng, physics, possible, seeds=8)
+        predictions[physics.name] = dg.predictive(at_possible, fit)
+        fitted[physics.name] = fit.best
+    pair, ranked = dg.next_measurement(predictions, possible, noise=noise)
+    # the truth of the two fitted models: where do they part most, in units of the noise?
+    gap = np.abs(expected(possible, A, fitted["A"]) - expected(possible, D, fitted["D"])) / noise
+    print(f"\nfitted A {fitted['A']:.3f}, D {fitted['D']:.3f}; first three "
+          f"{[(p.condition, round(p.separation, 2)) for p in ranked[:3]]}")
+    assert pair == ("A", "D")
+    assert ranked[0].condition == possible[int(np.argmax(gap))] == ("Cs", 0.5)
+    assert ranked[0].separation > 2.0
+    assert all(p.separation < 1.0 for p in ranked if p.condition[0] == "angle")   # angles cannot separate them
