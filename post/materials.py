@@ -14,6 +14,9 @@ from typing import Mapping, Sequence
 __all__ = [
     "SOFT_LIMIT",
     "HARD_LIMIT",
+    "WALL_STIFFNESS_READINGS",
+    "wall_youngs_modulus",
+    "youngs_modulus_of",
     "shear_modulus",
     "youngs_from_shear",
     "rayleigh_time",
@@ -28,6 +31,9 @@ __all__ = [
 SOFT_LIMIT = 5.0e6
 #: ... and above this (Pa) unless ``hard_particles yes``.
 HARD_LIMIT = 1.0e9
+
+#: Readings of Table 1's unit-less particle-wall stiffness k_w (``stiffness_reading`` of a wall).
+WALL_STIFFNESS_READINGS = ("youngs_modulus", "pfc_contact_stiffness")
 
 #: Pair properties and the LIGGGHTS ``fix property/global`` names they become.
 PAIR_PROPERTIES = {
@@ -68,6 +74,38 @@ def hertz_time(m_eff: float, r_eff: float, y_eff: float, speed: float) -> float:
     return 2.87 * (m_eff**2 / (r_eff * y_eff**2 * speed)) ** 0.2
 
 
+def wall_youngs_modulus(stiffness: float, reading: str, reference_radius: float | None = None) -> float:
+    """Young's modulus (Pa) that LIGGGHTS's Hertz wall contact gets from Table 1's k_w.
+
+    ``youngs_modulus``: k_w is the wall's Young's modulus in Pa, used as it stands.
+    ``pfc_contact_stiffness``: k_w is a PFC3D linear normal stiffness in N/m (the paper's
+    simulations ran in PFC3D, Itasca 2009, where walls carry a normal stiffness ``kn`` and a
+    ball-wall contact puts the ball's and the wall's springs in series). PFC3D relates an
+    object's stiffness to a contact modulus by k_n = 4 R E_c, R the ball radius (Potyondy and
+    Cundall 2004); the same relation turns the wall's spring into a modulus,
+    E_w = k_w / (4 R), and LIGGGHTS combines it with the particle's modulus as it combines two
+    particles (Y* = 1/((1-nu1^2)/Y1 + (1-nu2^2)/Y2)), the analogue of PFC's springs in series.
+    A constant k_w means a modulus inversely proportional to R: ``reference_radius`` (m) is the
+    drop-test bead's radius, or a heap's mean particle radius.
+    """
+    if reading == "youngs_modulus":
+        return float(stiffness)
+    if reading == "pfc_contact_stiffness":
+        if reference_radius is None or reference_radius <= 0:
+            raise ValueError("the pfc_contact_stiffness reading of the wall stiffness needs the particle radius "
+                             "(reference_radius) to turn N/m into Pa")
+        return float(stiffness) / (4.0 * reference_radius)
+    raise ValueError(f"unknown wall stiffness reading {reading!r} (known: {', '.join(WALL_STIFFNESS_READINGS)})")
+
+
+def youngs_modulus_of(material: Mapping, reference_radius: float | None = None) -> float:
+    """A material's Young's modulus (Pa): its ``youngs_modulus``, or a wall's ``stiffness`` read by
+    its ``stiffness_reading`` (`wall_youngs_modulus`)."""
+    if "youngs_modulus" in material:
+        return float(material["youngs_modulus"])
+    return wall_youngs_modulus(material["stiffness"], material["stiffness_reading"], reference_radius)
+
+
 def combine(a: float, b: float, rule: str) -> float:
     """Combine two per-material values into a pair value by a named rule."""
     if rule == "mean":
@@ -87,13 +125,14 @@ def pair_matrix(
     rule: str,
     overrides: Mapping[frozenset, float] | None = None,
     wall: str | None = None,
+    wall_factor: float = 1.0,
 ) -> list[list[float]]:
     """Symmetric matrix of a pair property over atom ``types`` (material names, type 1 first).
 
     Same-material pairs take the material's value; unlike pairs the ``overrides`` value if
     given (keyed by ``frozenset({a, b})``), else ``combine(values[a], values[b], rule)``.
     A particle-``wall`` pair takes the wall's value (the paper's particle-wall friction), or
-    the particle's when the wall leaves the property open (None).
+    ``wall_factor`` times the particle's when the wall leaves the property open (None).
     """
     overrides = overrides or {}
     n = len(types)
@@ -110,7 +149,7 @@ def pair_matrix(
             elif wall in (a, b):
                 other = b if a == wall else a
                 value = values.get(wall)
-                out[i][j] = float(value if value is not None else values[other])
+                out[i][j] = float(value) if value is not None else wall_factor * float(values[other])
             else:
                 out[i][j] = combine(float(values[a]), float(values[b]), rule)
     return out
@@ -123,16 +162,24 @@ def contact_properties(
     pairs: Sequence[Mapping] = (),
     restitution: Mapping[str, float] | None = None,
     youngs_modulus: Mapping[str, float] | None = None,
+    reference_radius: float | None = None,
 ) -> dict:
     """Everything a deck's materials section needs, for atom ``types`` in order (the last is the wall).
 
     ``restitution`` gives each material's restitution (from the restitution mapping) and
-    ``youngs_modulus`` optional per-material overrides (studies that vary stiffness). Returns
+    ``youngs_modulus`` optional per-material overrides (studies that vary stiffness);
+    ``reference_radius`` (m) the particle radius at which a wall's ``stiffness`` is read as a
+    PFC contact stiffness (`wall_youngs_modulus`). The wall's ``rolling_friction_factor``
+    (default 1) scales the particle's rolling friction into the particle-wall one. Returns
     ``per_type`` (LIGGGHTS name -> list), ``per_pair`` (LIGGGHTS name -> row-major flat
     list), and the ``soft_particles``/``hard_particles`` switches the moduli require.
     """
     restitution = dict(restitution or {})
-    youngs = {m: (youngs_modulus or {}).get(m, materials[m]["youngs_modulus"]) for m in types}
+    youngs = {m: (youngs_modulus or {}).get(m) or youngs_modulus_of(materials[m], reference_radius) for m in types}
+    wall = materials[types[-1]]
+    if wall.get("rolling_friction") is not None and "rolling_friction_factor" in wall:
+        raise ValueError(f"material {types[-1]!r}: give rolling_friction or rolling_friction_factor, not both")
+    wall_factors = {"rolling_friction": float(wall.get("rolling_friction_factor", 1.0))}
     per_type = {
         "youngsModulus": [float(youngs[m]) for m in types],
         "poissonsRatio": [float(materials[m]["poisson_ratio"]) for m in types],
@@ -145,7 +192,8 @@ def contact_properties(
         overrides = {
             frozenset(p["between"]): p[prop] for p in pairs if prop in p and set(p["between"]) <= set(types)
         }
-        matrix = pair_matrix(types, values, pair_rules.get(prop, "mean"), overrides, wall=types[-1])
+        matrix = pair_matrix(types, values, pair_rules.get(prop, "mean"), overrides, wall=types[-1],
+                             wall_factor=wall_factors.get(prop, 1.0))
         per_pair[name] = [v for row in matrix for v in row]
     if not all(0.05 < e <= 1.0 for e in per_pair["coefficientRestitution"]):
         raise ValueError(f"restitution outside (0.05, 1]: {per_pair['coefficientRestitution']}")

@@ -101,7 +101,7 @@ def _timestep(bead: Mapping, base: Mapping, drop: Mapping, radius: float, speed:
     t_rayleigh = materials.rayleigh_time(radius, bead["density"], bead["youngs_modulus"], bead["poisson_ratio"])
     mass = bead["density"] * 4.0 / 3.0 * math.pi * radius**3
     y_eff = materials.effective_modulus(
-        bead["youngs_modulus"], bead["poisson_ratio"], base["youngs_modulus"], base["poisson_ratio"]
+        bead["youngs_modulus"], bead["poisson_ratio"], materials.youngs_modulus_of(base, radius), base["poisson_ratio"]
     )
     t_hertz = materials.hertz_time(mass, radius, y_eff, speed)
     step = drop["timestep"]
@@ -126,7 +126,7 @@ def drop_context(
     # The base is the wall type; the bead's restitution applies to the bead-base pair.
     props = materials.contact_properties(
         ["bead", "base"], {"bead": bead, "base": base}, pair_rules={},
-        restitution={"bead": restitution, "base": restitution},
+        restitution={"bead": restitution, "base": restitution}, reference_radius=radius,
     )
     return {
         "bead_material": bead_name,
@@ -226,7 +226,9 @@ def damping_consistency(stated: Mapping[str, float], measured_alpha: Mapping[str
     ``stated``: material -> zeta as a source states it; ``measured_alpha``: material -> alpha
     from Eq. (2); ``uncertainty``: material -> standard uncertainty of that zeta. Returns one row
     per material with ``consistent`` and a message; a swapped pair of values shows up as two
-    inconsistent rows whose values match each other's measurements.
+    inconsistent rows whose values match each other's measurements. This checks the paper's
+    own arithmetic (its reading, Eq. 1 at the height ratio: ``zeta_paper_reading``); the damping
+    ratio the simulated contact needs is the restitution study's ``zeta_from_rebound``.
     """
     rows = []
     derived = {m: zeta_from_alpha(a) for m, a in measured_alpha.items()}
@@ -241,6 +243,6 @@ def damping_consistency(stated: Mapping[str, float], measured_alpha: Mapping[str
             f"({derived[m]:.3g} +- {uncertainty[m]:.2g})"
             + (f"; it matches the value of {', '.join(swapped)} (swapped?)" if swapped else "")
         )
-        rows.append({"material": m, "stated_zeta": z, "zeta_from_rebound": derived[m],
+        rows.append({"material": m, "stated_zeta": z, "zeta_paper_reading": derived[m],
                      "tolerance": tol, "consistent": ok, "message": msg})
     return rows

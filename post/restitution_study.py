@@ -3,6 +3,7 @@
     python -m post.restitution_study sweep     --scale S --series ID   --out CSV --workdir DIR
     python -m post.restitution_study calibrate --scale S --case ID --mapping M --out CSV --workdir DIR
     python -m post.restitution_study summarize --scale S --sweep CSV... --calibration CSV... --outdir DIR
+    python -m post.restitution_study wall-reading --out CSV --workdir DIR   (Table 1's k_w read both ways)
 
 Every output is written to a temporary name and renamed when complete, so a failed or killed
 step never leaves a file that looks finished.
@@ -18,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, restitution
+from post import config, materials, restitution
 from post.io import write_csv
 from post.liggghts import LiggghtsError
 
@@ -77,13 +78,69 @@ def run_calibration(tables: dict, case_id: str, mapping: str, workdir: Path) -> 
         "case": case_id, "material": case["material"], "mapping": mapping,
         "measured_rebound_mm": measured_mm, "measured_rebound_u_mm": meas["rebound_u_m"] * 1e3,
         "alpha_measured": meas["alpha"], "alpha_measured_u": meas["alpha_u"],
-        "zeta_from_rebound": restitution.zeta_from_alpha(meas["alpha"]),
-        "e_input": e_input, "simulated_rebound_mm": simulated_mm, "alpha_sim": final.alpha,
+        # the paper's reading: Eq. (1) applied to the height ratio (not a property of the contact)
+        "zeta_paper_reading": restitution.zeta_from_alpha(meas["alpha"]),
+        "e_input": e_input,
+        # the damping ratio of the simulated contact (LIGGGHTS's beta of its input e)
+        "zeta_input": restitution.zeta_from_alpha(e_input),
+        "simulated_rebound_mm": simulated_mm, "alpha_sim": final.alpha,
         "rel_error": (simulated_mm - measured_mm) / measured_mm,
-        "youngs_modulus": bead["youngs_modulus"], "base_youngs_modulus": base["youngs_modulus"],
+        "youngs_modulus": bead["youngs_modulus"],
+        "base_youngs_modulus": materials.youngs_modulus_of(base, drop["bead_radius"]),
+        "wall_stiffness_reading": base.get("stiffness_reading", "youngs_modulus"),
         "n_simulations": len(history) + 1,
     }
     return pd.DataFrame([row]), pd.DataFrame(history)
+
+
+def run_wall_reading_study(tables: dict, workdir: Path) -> pd.DataFrame:
+    """Calibrated e of every calibration case under each reading of Table 1's k_w (drops only).
+
+    The wall's ``stiffness_reading`` is replaced in memory; everything else is the study's own
+    calibration. Each calibrated e is checked by an independent drop at half the time step.
+    """
+    import copy
+
+    rows = []
+    for reading in materials.WALL_STIFFNESS_READINGS:
+        variant = copy.deepcopy(tables)
+        variant["materials"]["materials"]["wall"]["stiffness_reading"] = reading
+        for case in tables["restitution"]["calibration"]["cases"]:
+            row, _ = run_calibration(variant, case["id"], "calibrated", workdir / reading / case["id"])
+            row = reported_damping(row).iloc[0].to_dict()
+            drop = dict(variant["restitution"]["drop_test"])
+            drop["timestep"] = {k: 0.5 * v for k, v in drop["timestep"].items()}
+            mats = variant["materials"]["materials"]
+            check = restitution.simulate_drop(workdir / reading / f"{case['id']}-check", mats[case["material"]],
+                                              mats["wall"], row["e_input"], drop, drop["contact"])
+            row["check_rebound_mm_half_dt"] = check.rebound_height_m * 1e3
+            rows.append(row)
+            print(f"[{reading}] {case['id']}: wall E {row['base_youngs_modulus']:.4g} Pa, e {row['e_input']:.5f}, "
+                  f"zeta {row['zeta_from_rebound']:.4f}", file=sys.stderr)
+    return pd.DataFrame(rows)
+
+
+def reported_damping(calibration: pd.DataFrame) -> pd.DataFrame:
+    """The calibration table with the damping ratios it reports, per material.
+
+    ``zeta_from_rebound``: the damping ratio consistent with the measured rebound under the
+    correct reading, i.e. LIGGGHTS's damping ratio (Eq. 1 inverted, beta(e)) of the input e that
+    the calibrated mapping found by simulating the drop: converted back to e it reproduces the
+    measured rebound. NaN for a material without a calibrated row.
+    ``zeta_paper_reading``: Eq. (1) inverted at the height ratio alpha, the paper's mapping
+    (0.22 sand, 0.63 rubber), kept beside it for comparison.
+    Both are recomputed here from ``e_input`` and ``alpha_measured``, so older per-case rows
+    (which called the paper's reading ``zeta_from_rebound``) are reported correctly too.
+    """
+    out = calibration.drop(columns=["zeta_from_rebound", "zeta_paper_reading", "zeta_input"], errors="ignore")
+    calibrated = out[out["mapping"] == "calibrated"].set_index("material")["e_input"]
+    zeta = {m: restitution.zeta_from_alpha(e) for m, e in calibrated.items()}
+    at = list(out.columns).index("alpha_measured_u") + 1
+    out.insert(at, "zeta_from_rebound", [zeta.get(m, math.nan) for m in out["material"]])
+    out.insert(at + 1, "zeta_paper_reading", restitution.zeta_from_alpha(out["alpha_measured"].to_numpy()))
+    out.insert(list(out.columns).index("e_input") + 1, "zeta_input",
+               restitution.zeta_from_alpha(out["e_input"].to_numpy()))
+    return out
 
 
 def consistency_rows(tables: dict) -> pd.DataFrame:
@@ -106,7 +163,7 @@ def consistency_rows(tables: dict) -> pd.DataFrame:
         if "alpha_stated" in v:
             a, ua = alphas[bead], math.hypot(config.measured_rebound(measured, bead)["alpha_u"], v["alpha_stated"]["uncertainty"])
             ok = abs(v["alpha_stated"]["value"] - a) <= 3 * ua
-            rows.append({"source": "alpha_stated", "material": bead, "stated_zeta": math.nan, "zeta_from_rebound": math.nan,
+            rows.append({"source": "alpha_stated", "material": bead, "stated_zeta": math.nan, "zeta_paper_reading": math.nan,
                          "tolerance": 3 * ua, "consistent": ok,
                          "message": f"{bead}: stated alpha {v['alpha_stated']['value']:.3g} "
                                     f"{'agrees with' if ok else 'differs from'} Eq. (2) of the measured rebound ({a:.4f} +- {ua:.2g})"})
@@ -178,7 +235,7 @@ def plot_rebounds(calibration: pd.DataFrame, path: Path) -> None:
 def summarize(tables: dict, sweep_csvs: list[str], calibration_csvs: list[str], outdir: Path) -> None:
     """Collect the study's tables and figures into ``outdir``."""
     sweep = pd.concat([pd.read_csv(p) for p in sweep_csvs], ignore_index=True)
-    calibration = pd.concat([pd.read_csv(p) for p in calibration_csvs], ignore_index=True)
+    calibration = reported_damping(pd.concat([pd.read_csv(p) for p in calibration_csvs], ignore_index=True))
     consistency = consistency_rows(tables)
     for message in consistency.loc[~consistency["consistent"], "message"]:
         print(f"WARNING: damping-ratio check: {message}", file=sys.stderr)
@@ -193,14 +250,14 @@ def summarize(tables: dict, sweep_csvs: list[str], calibration_csvs: list[str], 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.restitution_study")
     sub = parser.add_subparsers(dest="step", required=True)
-    for name in ("sweep", "calibrate", "summarize"):
+    for name in ("sweep", "calibrate", "summarize", "wall-reading"):
         p = sub.add_parser(name)
         p.add_argument("--scale", default="default")
         p.add_argument("--root", default=".")
     sub.choices["sweep"].add_argument("--series", required=True)
     sub.choices["calibrate"].add_argument("--case", required=True)
     sub.choices["calibrate"].add_argument("--mapping", required=True, choices=["paper", "calibrated"])
-    for name in ("sweep", "calibrate"):
+    for name in ("sweep", "calibrate", "wall-reading"):
         sub.choices[name].add_argument("--out", required=True)
         sub.choices[name].add_argument("--workdir", required=True)
     sub.choices["calibrate"].add_argument("--history", help="CSV of the root-finding evaluations")
@@ -217,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
             if args.history:
                 write_csv(history, args.history)
             write_csv(row, args.out)
+        elif args.step == "wall-reading":
+            write_csv(run_wall_reading_study(tables, Path(args.workdir)), args.out)
         else:
             summarize(tables, args.sweep, args.calibration, Path(args.outdir))
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:

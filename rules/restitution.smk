@@ -27,6 +27,7 @@ def restitution_outputs():
         f"{OUT}/restitution/calibration.csv",
         f"{OUT}/restitution/alpha_vs_zeta.png",
         f"{OUT}/restitution/rebound_heights.png",
+        f"{OUT}/restitution/wall_reading.csv",
     ]
 
 
@@ -106,3 +107,25 @@ rule restitution_summary:
     shell:
         "{PYTHON} -m post.restitution_study summarize --root {BASEDIR} --scale {SCALE} --sweep {input.sweep}"
         " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"
+
+
+rule restitution_wall_reading:
+    """Calibrated e of every case under both readings of Table 1's k_w (decks/materials.yaml, wall)."""
+    output:
+        f"{OUT}/restitution/wall_reading.csv",
+    input:
+        "templates/drop.in.j2",
+        "templates/_contact.j2",
+    params:
+        cases=RESTITUTION["calibration"],
+        materials=study_params("materials"),
+        measured=study_params("measured_restitution"),
+        drop=RESTITUTION["drop_test"],
+        workdir=f"{OUT}/restitution/runs/wall_reading",
+    log:
+        f"{OUT}/logs/restitution/wall_reading.log",
+    benchmark:
+        f"{OUT}/benchmarks/restitution/wall_reading.tsv"
+    shell:
+        "{PYTHON} -m post.restitution_study wall-reading --root {BASEDIR} --scale {SCALE}"
+        " --out {output} --workdir {params.workdir} > {log} 2>&1"

@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from post import config, restitution
 from tests.conftest import copy_project
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
@@ -38,15 +39,31 @@ def test_alpha_vs_zeta_follows_e_squared_not_eq1(smoke_run):
     assert (damped["alpha_sim"] < 0.6 * damped["e"]).all()
 
 
-def test_calibration_table(smoke_run):
+def test_calibration_table(smoke_run, tmp_path):
     cal = pd.read_csv(smoke_run / "calibration.csv").set_index(["material", "mapping"])
-    for column in ("measured_rebound_mm", "e_input", "simulated_rebound_mm", "rel_error"):
+    for column in ("measured_rebound_mm", "e_input", "simulated_rebound_mm", "rel_error",
+                   "zeta_from_rebound", "zeta_paper_reading", "zeta_input"):
         assert column in cal
-    # the paper's mapping misses the measured sand rebound by about half; calibrated within 2 %
+    # the paper's mapping misses the measured sand rebound by about half
     assert -0.6 < cal.loc[("sand", "paper"), "rel_error"] < -0.4
-    assert abs(cal.loc[("sand", "calibrated"), "rel_error"]) < 0.02
-    assert abs(cal.loc[("rubber", "calibrated"), "rel_error"]) < 0.02
     assert cal.loc[("sand", "paper"), "e_input"] == pytest.approx(0.4925, abs=1e-3)
+    # reported damping ratios: the correct reading (about 0.11 and 0.37) and the paper's beside it
+    assert cal.loc[("sand", "calibrated"), "zeta_from_rebound"] == pytest.approx(0.111, abs=0.01)
+    assert cal.loc[("rubber", "calibrated"), "zeta_from_rebound"] == pytest.approx(0.367, abs=0.01)
+    assert cal.loc[("sand", "paper"), "zeta_paper_reading"] == pytest.approx(0.220, abs=0.002)
+    assert cal.loc[("rubber", "paper"), "zeta_paper_reading"] == pytest.approx(0.626, abs=0.002)
+    # "calibrated within 2 %" checked against an independent drop at half the time step (the
+    # table's own simulated_rebound_mm is the run the root-finder converged on)
+    tables = config.load_tables(smoke_run.parents[2], "smoke")
+    drop = dict(tables["restitution"]["drop_test"])
+    drop["timestep"] = {k: 0.5 * v for k, v in drop["timestep"].items()}
+    mats = tables["materials"]["materials"]
+    for material in ("sand", "rubber"):
+        row = cal.loc[(material, "calibrated")]
+        e = restitution.alpha_from_zeta(row["zeta_from_rebound"])
+        check = restitution.simulate_drop(tmp_path / material, mats[material], mats["wall"], e, drop, drop["contact"])
+        assert abs(check.rebound_height_m * 1e3 - row["measured_rebound_mm"]) < 0.02 * row["measured_rebound_mm"]
+        assert abs(check.rebound_height_m * 1e3 - row["measured_rebound_mm"]) <= row["measured_rebound_u_mm"]
 
 
 def test_damping_ratio_swap_is_flagged(smoke_run):

@@ -11,6 +11,27 @@ properties:
   materials:
     type: object
     minProperties: 1
+    properties:
+      wall:
+        type: object
+        additionalProperties: false
+        required: [poisson_ratio]
+        oneOf:
+          - required: [youngs_modulus]
+          - required: [stiffness, stiffness_reading]
+        properties:
+          youngs_modulus: {type: number, exclusiveMinimum: 0, description: Pa}
+          stiffness: {type: number, exclusiveMinimum: 0, description: "Table 1's k_w, read by stiffness_reading"}
+          stiffness_reading:
+            enum: [youngs_modulus, pfc_contact_stiffness]
+            description: "youngs_modulus: k_w in Pa; pfc_contact_stiffness: k_w in N/m, Young's modulus k_w / (4 R)"
+          poisson_ratio: {type: number, minimum: 0, maximum: 0.5}
+          sliding_friction: {$ref: "#/$defs/fraction"}
+          rolling_friction: {$ref: "#/$defs/fraction", description: "one particle-wall value for every particle"}
+          rolling_friction_factor:
+            type: number
+            minimum: 0
+            description: particle-wall rolling friction as a multiple of the particle's own value
     additionalProperties:
       type: object
       additionalProperties: false
