@@ -195,7 +195,9 @@ def calibration_interval(evaluations: list[dict], best: float, target: float, ta
 
     Uses the evaluations with a mean angle (no heap without a slope), the three
     nearest ``best`` in rolling friction (at least two): local linearity, since
-    rolling resistance saturates over the whole range.
+    rolling resistance saturates over the whole range. The interval is searched
+    over their span only; an end that reaches the span is None ("at least" the
+    lower end when the angle is flat up to the largest rolling friction used).
     """
     from post.calibration import inverse_prediction
 
@@ -206,8 +208,11 @@ def calibration_interval(evaluations: list[dict], best: float, target: float, ta
     x = np.concatenate([[e["rolling_friction"]] * len(e["angles"]) for e in near])
     y = np.concatenate([e["angles"] for e in near])
     seed = np.concatenate([e["seeds"] for e in near])
-    noise = inverse_prediction(x, y, seed, target, 0.0, tuple(bounds))
-    full = inverse_prediction(x, y, seed, target, target_sd, tuple(bounds))
+    # searched only over the span of the evaluations used: a straight line extrapolated beyond
+    # them, with its growing variance, would "reach" any target
+    span = (max(bounds[0], float(x.min())), min(bounds[1], float(x.max())))
+    noise = inverse_prediction(x, y, seed, target, 0.0, span)
+    full = inverse_prediction(x, y, seed, target, target_sd, span)
     return {"ci95": list(full.ci95), "ci95_seed_noise": list(noise.ci95), "interval_inputs": list(full.inputs),
             "angle_slope_per_unit": full.slope, "angle_slope_se": full.slope_se,
             "interval_text": "95 % interval (seed noise and the measurement's uncertainty): "
