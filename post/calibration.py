@@ -46,15 +46,19 @@ class InversePrediction:
     n: int
     dof: int
     inputs: tuple[float, ...]
+    bounds: tuple[float, float] = (math.nan, math.nan)
 
     def describe(self, name: str = "value") -> str:
         low, high = self.ci95
+        lo, hi = self.bounds
+        if low is not None and high is not None and math.isnan(low):
+            return f"no {name} in [{lo:.3g}, {hi:.3g}] is consistent with the target"
         if low is None and high is None:
-            return f"{name} not determined within the range (the output is flat in it)"
+            return f"every {name} in [{lo:.3g}, {hi:.3g}] is consistent with the target (the output is flat over it)"
         if high is None:
-            return f"{name} at least {low:.3g}"
+            return f"{name} at least {low:.3g} (up to {hi:.3g}, the largest tried, consistent)"
         if low is None:
-            return f"{name} at most {high:.3g}"
+            return f"{name} at most {high:.3g} (down to {lo:.3g}, the smallest tried, consistent)"
         return f"{name} {self.value:.3g} [{low:.3g}, {high:.3g}]"
 
 
@@ -110,4 +114,4 @@ def inverse_prediction(x, y, seed, target: float, target_sd: float = 0.0,
         ci = (None if inside[0] <= lo else float(inside[0]), None if inside[-1] >= hi else float(inside[-1]))
     return InversePrediction(value=float(value), ci95=ci, slope=slope, slope_se=math.sqrt(sigma2 / sxx),
                              residual_sd=math.sqrt(sigma2), n=len(x), dof=dof,
-                             inputs=tuple(float(v) for v in inputs))
+                             inputs=tuple(float(v) for v in inputs), bounds=(float(lo), float(hi)))
