@@ -112,6 +112,8 @@ def combine(a: float, b: float, rule: str) -> float:
         return 0.5 * (a + b)
     if rule == "geometric_mean":
         return math.sqrt(a * b)
+    if rule == "harmonic_mean":
+        return 2.0 * a * b / (a + b) if a + b > 0 else 0.0
     if rule == "min":
         return min(a, b)
     if rule == "max":

@@ -61,3 +61,11 @@ def test_the_target_plans_the_paired_heaps(root, tmp_path):
               if len(line.split()) == 2 and line.split()[1].isdigit()}
     assert counts.get("equivalence_heap") == expected, proc.stdout
     assert counts.get("equivalence_pair_rules") == 1
+
+
+def test_the_rules_combine_as_named():
+    from post.materials import combine
+
+    assert combine(0.7, 0.29, "harmonic_mean") == pytest.approx(2 * 0.7 * 0.29 / 0.99)
+    assert combine(0.7, 0.29, "mean") == pytest.approx(0.495)
+    assert combine(0.7, 0.29, "min") == 0.29 and combine(0.7, 0.29, "max") == 0.7

@@ -5,7 +5,7 @@ additionalProperties: false
 required: [gravity, materials, pair_rules, pairs]
 $defs:
   fraction: {type: number, minimum: 0}
-  rule: {enum: [mean, geometric_mean, min, max]}
+  rule: {enum: [mean, geometric_mean, harmonic_mean, min, max]}
 properties:
   gravity: {type: number, exclusiveMinimum: 0, description: m/s2}
   materials:
