@@ -80,9 +80,11 @@ def heap_context(
         # (decks/repose.yaml; tested by the equivalence study, not accepted at 1e6 Pa)
         for m in particle_types:
             mats[m]["youngs_modulus"] = min(mats[m]["youngs_modulus"], cap)
-    props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
-                                         restitution={m: restitution[m] for m in particle_types})
     diameters = heap["particle_diameters"]
+    # the mean radius converts a wall stiffness read as a PFC contact stiffness (N/m) into a modulus
+    props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
+                                         restitution={m: restitution[m] for m in particle_types},
+                                         reference_radius=sum(diameters) / (2 * len(diameters)))
     templates = size_templates(composition, diameters, mats, types)
     seeds = case_seeds(seed)
     for i, t in enumerate(templates):
