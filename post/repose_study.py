@@ -1,7 +1,7 @@
 """Workflow steps of the repose study (rules in ``rules/repose.smk``).
 
     python -m post.repose_study heap      --scale S --case ID --seed K --restitution CSV... --runs DIR [--calibration JSON...] --out JSON
-    python -m post.repose_study calibrate --scale S --case ID --restitution CSV... --runs DIR --out JSON
+    python -m post.repose_study calibrate --scale S --case ID --restitution CSV... --runs DIR --out JSON [--figure PNG]
     python -m post.repose_study size      --scale S --restitution CSV... --runs DIR --out CSV --figure PNG
     python -m post.repose_study summarize --scale S --heaps JSON... [--calibration JSON...] --out CSV --figure PNG --methods CSV
 
@@ -349,6 +349,45 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
+def plot_calibration(result: dict, path: Path) -> None:
+    """The calibration's evaluations: every operator's mean angle against rolling friction, the
+    calibrated operator's heaps, the target with its uncertainty, and the interval found."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    operator = result["operator"]
+    evals = sorted(result["evaluations"], key=lambda e: e["rolling_friction"])
+    x = np.array([e["rolling_friction"] for e in evals])
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    labels = {"lab": "laboratory (2H/D)", "slicing": "circle slicing", "conefit": "cone fit (slicing band)",
+              "slicing_c2max": "slicing, max C2"}
+    for op, label in labels.items():
+        y = np.array([np.nan if e.get(f"angle_{op}_deg") is None else e[f"angle_{op}_deg"] for e in evals], float)
+        style = dict(lw=2.0, marker="o") if op == operator else dict(lw=1.0, marker=".", alpha=0.7)
+        ax.plot(x, y, label=label + (" (calibrated against)" if op == operator else ""), **style)
+    for e in evals:
+        seeds = [a for a in e["angles"] if a is not None]
+        ax.plot([e["rolling_friction"]] * len(seeds), seeds, "k.", ms=3, alpha=0.5)
+        if e["n_no_slope"]:
+            ax.annotate("no slope", (e["rolling_friction"], 0), textcoords="offset points", xytext=(0, 4),
+                        ha="center", fontsize=7)
+    target = result["measured_deg"]
+    ax.axhline(target, color="k", lw=1, ls="--", label=f"measured {target} deg")
+    ci = result.get("ci95")
+    if result.get("rolling_friction") is not None and ci:
+        low = ci[0] if ci[0] is not None else min(result.get("interval_inputs", x))
+        high = ci[1] if ci[1] is not None else max(result.get("interval_inputs", x))
+        if np.isfinite(low) and np.isfinite(high):
+            ax.axvspan(low, high, color="tab:green", alpha=0.12, label="95 % interval (open end: one-sided)")
+    ax.set(xlabel="rolling friction", ylabel="angle of repose (deg)",
+           title=f"{result['case']}: {result['status']}", ylim=(0, None))
+    ax.legend(fontsize=7, loc="lower right")
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def _calibrated(paths: list[str]) -> dict[str, float]:
     out = {}
     for p in paths or []:
@@ -374,6 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         p.add_argument("--restitution", nargs="+", required=True, help="restitution calibration rows (CSV)")
         p.add_argument("--runs", required=True, help="root directory of the heap runs")
     sub.choices["calibrate"].add_argument("--jobs", type=int, default=1, help="cores for heaps side by side")
+    sub.choices["calibrate"].add_argument("--figure", help="the evaluations against the target (PNG)")
     h = sub.choices["heap"]
     h.add_argument("--seed", type=int, required=True)
     h.add_argument("--calibration", nargs="*", default=[], help="calibrated rolling frictions (JSON)")
@@ -394,7 +434,10 @@ def main(argv: list[str] | None = None) -> int:
             write_json(run_case(tables, args.case, args.seed, restitution, Path(args.runs), rolling), args.out)
         elif args.step == "calibrate":
             jobs = max(1, args.jobs // tables["scale"]["repose"]["ranks"])
-            write_json(calibrate_rolling(tables, args.case, restitution, Path(args.runs), jobs), args.out)
+            result = calibrate_rolling(tables, args.case, restitution, Path(args.runs), jobs)
+            if args.figure:
+                plot_calibration(result, Path(args.figure))
+            write_json(result, args.out)
         elif args.step == "size":
             frame = size_study(tables, restitution, Path(args.runs))
             plot_size_study(frame, Path(args.figure))

@@ -40,7 +40,8 @@ def calibrations_for(case_id):
 rule repose_calibrate:
     """Rolling friction of a one-material case by root-finding over heaps (mean over seeds)."""
     output:
-        f"{OUT}/repose/calibration/{{case}}.json",
+        result=f"{OUT}/repose/calibration/{{case}}.json",
+        figure=report(f"{OUT}/repose/calibration/{{case}}.png", caption="captions/repose_calibration.rst", category="Repose"),
     input:
         "templates/heap.in.j2",
         "templates/_contact.j2",
@@ -61,7 +62,7 @@ rule repose_calibrate:
         f"{OUT}/benchmarks/repose/calibration/{{case}}.tsv"
     shell:
         "{PYTHON} -m post.repose_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case} --jobs {threads}"
-        " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output} > {log} 2>&1"
+        " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output.result} --figure {output.figure} > {log} 2>&1"
 
 
 rule repose_heap:

@@ -145,3 +145,13 @@ def test_refuses_degenerate_designs():
         inverse_prediction([0.5, 0.5, 0.7], [20, 21, 22], [0, 1, 0], 20.5)
     with pytest.raises(ValueError, match="finite"):
         inverse_prediction([0.5, 0.7], [20, math.nan], [0, 0], 20.5)
+
+
+def test_the_calibration_figure_is_drawn(tables, tmp_path):
+    from post.repose_study import plot_calibration
+
+    curve = lambda rf: 20.0 + 18.0 * min(rf, 0.6)  # noqa: E731
+    result = calibrate_rolling(_with(tables, target=30.6, tolerance=0.3, seeds=6), "sand", {}, tmp_path,
+                               run=_stub(curve, [1.5, -1.2, 0.3, -0.8, 1.0, -0.4], no_slope_below=0.25))
+    plot_calibration(result, tmp_path / "calibration.png")
+    assert (tmp_path / "calibration.png").stat().st_size > 10_000

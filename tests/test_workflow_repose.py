@@ -76,6 +76,7 @@ def test_calibration_reports_its_outcome(smoke_run):
             assert 0 < evaluation["angle_lab_deg"] < 90
     # a bracket's end is never reported as calibrated; the reachable range is
     assert cal["rolling_friction"] is None and "reaches" in cal["message"]
+    assert (smoke_run / "calibration" / "sand.png").stat().st_size > 10_000
     summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
     assert summary.loc["sand", "calibration"] == "sand=unreachable"
     assert summary.loc["rubber", "calibration"] == "rubber=table value"
