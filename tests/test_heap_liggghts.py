@@ -69,16 +69,24 @@ def test_heap_that_never_settles_fails_loudly(tmp_path, tables_):
     assert not (tmp_path / "heap.json").exists()
 
 
-def test_both_methods_agree_on_a_heap_with_a_slope(tmp_path, tables_):
-    # 3000 particles: the smallest sand heap of the size study with a slope (angle_vs_particles.png)
+def test_slicing_and_a_flank_fit_agree_on_a_heap_with_a_slope(tmp_path, tables_):
+    # 3000 particles: the smallest sand heap of the size study with a slope (angle_vs_particles.png).
+    # Its toe is a large share of the slicing band: there slicing (a chord) and the band's cone fit
+    # (weighted to the outer, flatter annuli) part by about 3 degrees, and the flag must say so;
+    # above the toe (20-80 % of the height) the flank is straight and the two agree.
     rep, mats = tables_
     case = next(c for c in rep["cases"] if c["id"] == "sand")
     context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 3000, seed=0, ranks=2)
     heap.run_heap(tmp_path, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
     positions, radii, _ = repose.read_dump(tmp_path / "final.vtk")
     result = repose.measure_repose(positions, radii)
+    assert not result.no_slope
     assert 15.0 < result.angle_slicing_deg < 40.0
-    assert abs(result.angle_slicing_deg - result.angle_conefit_deg) < 2.5
+    gap = abs(result.angle_slicing_deg - result.angle_conefit_deg)
+    assert result.methods_disagree == (gap > result.disagreement_threshold_deg)
+    flank = repose.measure_repose(positions, radii, fit_range=(0.2, 0.8))
+    assert abs(flank.angle_slicing_deg - flank.angle_conefit_deg) < 2.5
+    assert 0.0 < result.angle_lab_deg < result.angle_slicing_deg
 
 
 def test_too_few_steps_per_collision_fails(tmp_path, tables_):
