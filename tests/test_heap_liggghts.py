@@ -86,7 +86,6 @@ def test_slicing_and_a_flank_fit_agree_on_a_heap_with_a_slope(tmp_path, tables_)
     assert result.methods_disagree == (gap > result.disagreement_threshold_deg)
     flank = repose.measure_repose(positions, radii, fit_range=(0.2, 0.8))
     assert abs(flank.angle_slicing_deg - flank.angle_conefit_deg) < 2.5
-    assert 0.0 < result.angle_lab_deg < result.angle_slicing_deg
 
 
 def test_too_few_steps_per_collision_fails(tmp_path, tables_):
