@@ -64,6 +64,18 @@ class Equivalence:
         return asdict(self)
 
 
+def _paired(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Two paired samples as float arrays; refuses unequal shapes, fewer than 2 pairs, NaN."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"paired samples need equal one-dimensional shapes, got {a.shape} and {b.shape}")
+    if len(a) < 2:
+        raise ValueError(f"a paired analysis needs at least 2 pairs, got {len(a)}")
+    if not (np.isfinite(a).all() and np.isfinite(b).all()):
+        raise ValueError("paired samples contain NaN or inf")
+    return a, b
+
+
 def tost_paired(a, b, margin: float, alpha: float = 0.05) -> Equivalence:
     """TOST on the paired differences ``b - a`` (arrays of equal length, one entry per seed).
 
@@ -71,13 +83,7 @@ def tost_paired(a, b, margin: float, alpha: float = 0.05) -> Equivalence:
     margin. Differences with zero spread (e.g. a count that is 0 in every heap) give a point
     interval: equivalent if the common difference lies inside the margins.
     """
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.shape != b.shape or a.ndim != 1:
-        raise ValueError(f"paired samples need equal one-dimensional shapes, got {a.shape} and {b.shape}")
-    if len(a) < 2:
-        raise ValueError(f"a paired test needs at least 2 pairs, got {len(a)}")
-    if not (np.isfinite(a).all() and np.isfinite(b).all()):
-        raise ValueError("paired samples contain NaN or inf")
+    a, b = _paired(a, b)
     if not margin > 0:
         raise ValueError(f"the equivalence margin must be positive, got {margin}")
     d = b - a
@@ -118,17 +124,6 @@ def paired_ratio(a, b) -> tuple[float, float, float]:
 
 
 # ------------------------------------------------------------------ paired designs
-
-
-def _paired(a, b) -> tuple[np.ndarray, np.ndarray]:
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if a.shape != b.shape or a.ndim != 1:
-        raise ValueError(f"paired samples need equal one-dimensional shapes, got {a.shape} and {b.shape}")
-    if len(a) < 2:
-        raise ValueError(f"a paired interval needs at least 2 pairs, got {len(a)}")
-    if not (np.isfinite(a).all() and np.isfinite(b).all()):
-        raise ValueError("paired samples contain NaN or inf")
-    return a, b
 
 
 def paired_interval(a, b, confidence: float = 0.95) -> tuple[float, float, float]:

@@ -132,8 +132,8 @@ def test_pairing_removes_the_seed_offset():
     assert blocked.slope_se < 0.3 * unpaired.stderr
     # the level is not sharpened by pairing: a new set of packings shifts the whole curve, so
     # the interval is wider than the slope alone would make it
-    same_level = inverse_prediction(x, y - rng.normal(0, 0, 10) - np.array([y[seed == s].mean() for s in seed])
-                                    + y.mean(), seed, 30.5, bounds=(0.2, 1.2))
+    same_level = inverse_prediction(x, y - np.array([y[seed == s].mean() for s in seed]) + y.mean(), seed, 30.5,
+                                    bounds=(0.2, 1.2))
     width = lambda ci: (ci[1] or 1.2) - (ci[0] or 0.2)  # noqa: E731
     assert width(same_level.ci95) < 0.5 * width(blocked.ci95)
 
