@@ -34,3 +34,24 @@ min_heldout_gain: 1.5
 
 # Level of the fitted parameter's interval: -2 ln L within chi2_1(0.95) = 3.84 of its minimum.
 confidence: 0.95
+
+# Standard uncertainty of one instrument reading, per observable, in the observable's base unit
+# (m, deg, 1): the noise `synthesize` adds to a synthetic measured mean, and the expected
+# uncertainty of a proposed measurement (next_measurement). Choices, as the paper states none:
+measurement_noise:
+  rebound_height: 1.0e-3      # m: a rebound read off a 60 fps video on a scale board
+  angle_lab: 1.0              # deg: height and diameters read with a ruler
+  angle_slicing: 1.0          # deg
+  angle_conefit: 1.0          # deg
+  heap_height: 1.0e-3         # m
+  base_radius: 2.0e-3         # m: the outline's edge is ragged by about a diameter
+  sand_fraction_inner: 0.02   # DIP of one photograph (README, DIP on synthetic photographs: within 0.7 points)
+  sand_fraction_outer: 0.02
+  Cs: 0.03
+
+# Conditions `next_measurement` ranks besides the measured ones: drops of every particle material
+# from these release heights (mm), and, where the scale's diagnosis.heap_proposals allows, heaps of
+# these rubber volume fractions.
+proposals:
+  drop_height: [85.0, 170.0, 510.0]
+  rubber_fraction: [1.0, 0.25, 0.75]

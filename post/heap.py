@@ -38,31 +38,36 @@ def case_seeds(seed: int) -> dict[str, int]:
     return {"insertion": primes[0], "distribution": primes[1], "templates": primes[2]}
 
 
-def size_templates(composition: Mapping[str, float], diameters: Sequence[float],
+def size_templates(composition: Mapping[str, float], diameters: Sequence[float] | Mapping[str, Sequence[float]],
                    mats: Mapping[str, Mapping], types: Sequence[str]) -> list[dict]:
     """Particle templates with NUMBER weights for given VOLUME fractions.
 
-    Every material uses the same discrete size set, equal numbers per size; so a material's
-    number fraction is its volume fraction divided by its mean particle volume (equal volume
-    with equal sizes means equal number). Returns dicts type, radius (m), density, weight.
+    ``diameters``: one discrete size set (m) for every material, or material -> its size set;
+    equal numbers per size. A material's number fraction is its volume fraction divided by its
+    mean particle volume (equal volume with equal sizes means equal number). Returns dicts type,
+    radius (m), density, weight.
     """
-    mean_volume = sum(d**3 for d in diameters) / len(diameters)
-    raw = {m: f / mean_volume for m, f in composition.items() if f > 0}
+    sets = diameters if isinstance(diameters, Mapping) else {m: diameters for m in composition}
+    raw = {m: f / (sum(d**3 for d in sets[m]) / len(sets[m])) for m, f in composition.items() if f > 0}
     total = sum(raw.values())
     out = []
     for m, w in raw.items():
-        for d in diameters:
+        for d in sets[m]:
             out.append({"material": m, "type": types.index(m) + 1, "radius": d / 2.0,
-                        "density": mats[m]["density"], "weight": w / total / len(diameters)})
+                        "density": mats[m]["density"], "weight": w / total / len(sets[m])})
     return out
 
 
 def heap_context(
     case: Mapping, heap: Mapping, geometry: Mapping, mats_table: Mapping, restitution: Mapping[str, float],
     n_particles: int, seed: int, ranks: int = 1, funnel_stl: str = "funnel.stl",
+    diameter_scale: Mapping[str, float] | None = None, particle_restitution_factor: float = 1.0,
 ) -> dict:
     """Template context of ``templates/heap.in.j2``.
 
+    ``diameter_scale`` (material -> factor on the heap's size set) and ``particle_restitution_factor``
+    are model extensions of the measured-data diagnosis (post/extensions.py); by default the
+    studies' model.
     ``case``: a case of ``decks/repose.yaml`` (composition by volume, optional per-material
     ``rolling_friction``/``sliding_friction``/``density``/``youngs_modulus`` overrides);
     ``heap``: its ``heap`` block; ``geometry``: its ``funnel`` block; ``mats_table``:
@@ -81,17 +86,20 @@ def heap_context(
         for m in particle_types:
             mats[m]["youngs_modulus"] = min(mats[m]["youngs_modulus"], cap)
     diameters = heap["particle_diameters"]
+    scale = diameter_scale or {}
+    sets = {m: [d * scale[m] for d in diameters] if scale.get(m, 1.0) != 1.0 else list(diameters)
+            for m in particle_types}
     # the mean radius converts a wall stiffness read as a PFC contact stiffness (N/m) into a modulus
     props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
                                          restitution={m: restitution[m] for m in particle_types},
-                                         reference_radius=sum(diameters) / (2 * len(diameters)))
-    templates = size_templates(composition, diameters, mats, types)
+                                         reference_radius=sum(diameters) / (2 * len(diameters)),
+                                         particle_restitution_factor=particle_restitution_factor)
+    templates = size_templates(composition, sets, mats, types)
     seeds = case_seeds(seed)
     for i, t in enumerate(templates):
         t["seed"] = primes_above(seeds["templates"] + 97 * i, 1)[0]
-    r_min = min(diameters) / 2.0
-    t_rayleigh = min(materials.rayleigh_time(r_min, mats[m]["density"], mats[m]["youngs_modulus"], mats[m]["poisson_ratio"])
-                     for m in particle_types)
+    t_rayleigh = min(materials.rayleigh_time(min(sets[m]) / 2.0, mats[m]["density"], mats[m]["youngs_modulus"],
+                                             mats[m]["poisson_ratio"]) for m in particle_types)
     dt = heap["timestep"]["rayleigh_fraction"] * t_rayleigh
     mean_mass = sum(t["weight"] * t["density"] * 4.0 / 3.0 * math.pi * t["radius"] ** 3 for t in templates)
     chunk = max(1, int(round(heap["chunk_time"] / dt)))
@@ -103,10 +111,11 @@ def heap_context(
                 "min_steps": int(round(block.get("min_time", 0.0) / dt))}
 
     funnel_top = funnel.funnel_top_height(geometry)
-    skin = 0.5 * min(diameters)
+    all_sizes = [d for m in particle_types for d in sets[m]]
+    skin = 0.5 * min(all_sizes)
     # LIGGGHTS bins at half the neighbour cutoff by default; the box is sized by the base disc and
     # mostly empty, so cutoff-sized bins (8x fewer) make each neighbour rebuild cheaper.
-    bin_size = {"cutoff": max(diameters) + skin, "half_cutoff": None}[heap["neighbor_bins"]]
+    bin_size = {"cutoff": max(all_sizes) + skin, "half_cutoff": None}[heap["neighbor_bins"]]
     return {
         "types": types, "wall_type": len(types), "props": props,
         "contact": {"cohesion": None, "limit_force": False, **heap["contact"]},

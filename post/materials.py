@@ -165,13 +165,16 @@ def contact_properties(
     restitution: Mapping[str, float] | None = None,
     youngs_modulus: Mapping[str, float] | None = None,
     reference_radius: float | None = None,
+    particle_restitution_factor: float = 1.0,
 ) -> dict:
     """Everything a deck's materials section needs, for atom ``types`` in order (the last is the wall).
 
     ``restitution`` gives each material's restitution (from the restitution mapping) and
     ``youngs_modulus`` optional per-material overrides (studies that vary stiffness);
     ``reference_radius`` (m) the particle radius at which a wall's ``stiffness`` is read as a
-    PFC contact stiffness (`wall_youngs_modulus`). The wall's ``rolling_friction_factor``
+    PFC contact stiffness (`wall_youngs_modulus`); ``particle_restitution_factor`` multiplies the
+    restitution of particle-particle pairs (not of particle-wall pairs: the drop test calibrates
+    those; a model extension, post/extensions.py). The wall's ``rolling_friction_factor``
     (default 1) scales the particle's rolling friction into the particle-wall one. Returns
     ``per_type`` (LIGGGHTS name -> list), ``per_pair`` (LIGGGHTS name -> row-major flat
     list), and the ``soft_particles``/``hard_particles`` switches the moduli require.
@@ -196,6 +199,10 @@ def contact_properties(
         }
         matrix = pair_matrix(types, values, pair_rules.get(prop, "mean"), overrides, wall=types[-1],
                              wall_factor=wall_factors.get(prop, 1.0))
+        if prop == "restitution" and particle_restitution_factor != 1.0:
+            last = len(types) - 1
+            matrix = [[v * particle_restitution_factor if last not in (i, j) else v for j, v in enumerate(row)]
+                      for i, row in enumerate(matrix)]
         per_pair[name] = [v for row in matrix for v in row]
     if not all(0.05 < e <= 1.0 for e in per_pair["coefficientRestitution"]):
         raise ValueError(f"restitution outside (0.05, 1]: {per_pair['coefficientRestitution']}")

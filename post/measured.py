@@ -119,13 +119,14 @@ A truth file says which effect a synthetic dataset was made with::
     seed: 7                             # non-negative integer
     conditions:                         # optional, per condition; defaults below
       rubber_fraction: [0.0, 0.25, 0.5, 0.75, 1.0]
+    observables: [rebound_height, angle_lab]   # optional; default DEFAULT_TRUTH_OBSERVABLES
 
 ``CANDIDATES`` (below) is the one list of extensions; a later table of extensions
 is cross-checked against it. Their parameters: ``size_ratio`` (rubber-to-sand
-diameter ratio, > 0), ``polydispersity`` (relative sd of the diameter, [0, 1)),
+diameter ratio, > 0), ``polydispersity`` (largest over smallest diameter of the size set, >= 1),
 ``rubber_density`` (kg/m3, > 0), ``cross_friction`` (sand-rubber sliding friction,
 >= 0), ``cohesion`` (cohesion energy density, J/m3, >= 0), ``pp_restitution``
-(particle-particle restitution, (0, 1]) and ``speed_dependent_restitution`` (the
+(particle-particle restitution over the drop-calibrated value, > 0) and ``speed_dependent_restitution`` (the
 exponent p >= 0 of e ~ v**-p; the one that acts on the drop test, hence the second
 drop height). ``value`` is null exactly when ``extension`` is none,
 and otherwise a number in the candidate's range. ``conditions`` maps condition
@@ -156,7 +157,7 @@ from post.tables import _FLOAT_RE, TableError, load_yaml
 __all__ = [
     "MeasuredDataError", "Interval", "Observable", "Condition", "Candidate", "UNITS", "STUDIES",
     "OBSERVABLES", "CONDITIONS", "CANDIDATES", "DEFAULT_TRUTH_CONDITIONS", "Measurement",
-    "MeasuredData", "Truth", "particle_materials", "load_measured", "load_truth", "main",
+    "MeasuredData", "Truth", "DEFAULT_TRUTH_OBSERVABLES", "particle_materials", "load_measured", "load_truth", "main",
 ]
 
 
@@ -288,18 +289,22 @@ HEAPS = ("repose", "segregation")
 CANDIDATES: dict[str, Candidate] = {c.name: c for c in (
     Candidate("size_ratio", "rubber-to-sand particle diameter ratio (1: equal sizes, the paper's)",
               "1", POSITIVE, HEAPS),
-    Candidate("polydispersity", "relative standard deviation of the particle diameter within a material",
-              "1", Interval(0.0, 1.0, hi_open=True), HEAPS),
+    Candidate("polydispersity", "largest over smallest diameter of the size set, mean kept (1: one size)",
+              "1", Interval(1.0, math.inf, hi_open=True), HEAPS),
     Candidate("rubber_density", "density of the rubber particles", "kg/m3", POSITIVE, HEAPS),
     Candidate("cross_friction", "sliding friction coefficient of sand-rubber contacts", "1", NON_NEGATIVE, HEAPS),
     Candidate("cohesion", "cohesion energy density of particle contacts", "J/m3", NON_NEGATIVE, HEAPS),
-    Candidate("pp_restitution", "particle-particle coefficient of restitution (velocity ratio)", "1",
-              Interval(0.0, 1.0, lo_open=True), HEAPS),
+    Candidate("pp_restitution", "particle-particle restitution as a fraction of the drop-calibrated "
+              "(particle-wall) value", "1", POSITIVE, HEAPS),
     Candidate("speed_dependent_restitution",
               "exponent p of e(v) = e_ref (v / v_ref)**-p, v_ref the impact speed of the calibration drop "
               "(0: constant restitution)", "1", NON_NEGATIVE, ("restitution",) + HEAPS),
 )}
 NO_EXTENSION = "none"
+
+#: Observables a truth file's synthetic dataset holds by default: what the paper's experiment
+#: measured (the rebound, the laboratory's angle, the plan view's two sand fractions).
+DEFAULT_TRUTH_OBSERVABLES = ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")
 
 #: Default conditions of a truth file (material: the particle materials, filled at load).
 DEFAULT_TRUTH_CONDITIONS: dict[str, tuple] = {
@@ -411,6 +416,7 @@ class Truth:
     value: float | None
     seed: int
     conditions: dict[str, tuple]
+    observables: tuple[str, ...] = DEFAULT_TRUTH_OBSERVABLES
 
     @property
     def candidate(self) -> Candidate | None:
@@ -690,6 +696,13 @@ def truth_problems(data: dict, materials: tuple[str, ...]) -> list[tuple[str, st
                                       f"({cand.parameter})"))
     if type(data["seed"]) is not int:
         problems.append(("seed", f"{data['seed']!r} is not an integer"))
+    known = {o.name for o in OBSERVABLES.values()}
+    observables = data.get("observables", [])
+    for j, name in enumerate(observables):
+        if name not in known:
+            problems.append((f"observables.{j}", f"unknown observable {name!r} (known: {', '.join(sorted(known))})"))
+    if "Cs" in observables and all(name in observables for name in CS_INPUTS):
+        problems.append(("observables", "Cs together with both sand fractions counts the same data twice (Eq. 5)"))
     for name, values in data.get("conditions", {}).items():
         if name not in CONDITIONS:
             problems.append((f"conditions.{name}", f"unknown condition (known: {', '.join(CONDITIONS)})"))
@@ -714,7 +727,8 @@ def load_truth(path: str | Path, root: str | Path = ".") -> Truth:
     conditions.update({k: tuple(v) for k, v in data.get("conditions", {}).items()})
     extension = None if data["extension"] == NO_EXTENSION else data["extension"]
     value = None if data["value"] is None else float(data["value"])
-    return Truth(path, data["dataset"], extension, value, data["seed"], conditions)
+    observables = tuple(data.get("observables", DEFAULT_TRUTH_OBSERVABLES))
+    return Truth(path, data["dataset"], extension, value, data["seed"], conditions, observables)
 
 
 # --------------------------------------------------------------------------- command line

@@ -22,3 +22,10 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
+diagnosis:
+  particles: 6000      # per heap, as the studies (the smallest count with a slope)
+  seeds: 3             # per design point and for the baseline
+  ranks: 1             # two simulations side by side on 2 cores
+  design_points: 4     # spaced over each candidate's range, plus the baseline (a quadratic needs 4 points)
+  replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
+  heap_proposals: false  # proposed heaps (rubber fractions) cost a design each: drops only by default

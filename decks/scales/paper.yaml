@@ -22,3 +22,10 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
+diagnosis:
+  particles: 12000     # the paper's heap size
+  seeds: 3             # per design point and for the baseline
+  ranks: 2             # MPI ranks per heap
+  design_points: 4     # spaced over each candidate's range, plus the baseline
+  replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
+  heap_proposals: false

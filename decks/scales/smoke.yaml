@@ -22,3 +22,10 @@ equivalence:
   seeds: 3            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 3     # 1500-particle heaps have no slope: three times the margins, a plumbing check
   sweep_seeds: 2       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
+diagnosis:
+  particles: 1500      # heaps this small have no slope: the smoke diagnosis is for drop-test datasets
+  seeds: 3             # per design point and for the baseline
+  ranks: 1             # two simulations side by side on 2 cores
+  design_points: 4     # spaced over each candidate's range, plus the baseline
+  replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
+  heap_proposals: false

@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/scales/<scale>.yaml
 type: object
 additionalProperties: false
-required: [scale, restitution, repose, segregation, parametric, equivalence]
+required: [scale, restitution, repose, segregation, parametric, equivalence, diagnosis]
 properties:
   scale: {type: string, pattern: "^[a-z0-9_-]+$"}
   restitution:
@@ -54,3 +54,14 @@ properties:
       seeds: {type: integer, minimum: 2, description: paired seeds per case (a paired interval needs two)}
       margin_factor: {type: number, minimum: 1, description: decks/equivalence.yaml's margins times this (wider for heaps too small to have a slope)}
       sweep_seeds: {type: integer, minimum: 2, description: seeds per value of the sweeps (the first reference seeds; no larger than seeds)}
+  diagnosis:
+    type: object
+    additionalProperties: false
+    required: [particles, seeds, ranks, design_points, replicates, heap_proposals]
+    properties:
+      particles: {type: integer, minimum: 10, description: per heap of the diagnosis (its baseline, design and synthetic data)}
+      seeds: {type: integer, minimum: 2, description: seeds per design point and of the baseline (a spread needs two)}
+      ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks per heap}
+      design_points: {type: integer, minimum: 4, description: "points spaced over each candidate's range, the baseline added unless it is one of them (a quadratic surrogate and its lack-of-fit test need 4)"}
+      replicates: {type: integer, minimum: 2, description: simulations averaged into one synthetic measured value (the laboratory's repetitions)}
+      heap_proposals: {type: boolean, description: simulate decks/diagnosis.yaml's proposed rubber fractions for next_measurement (heaps; drops always)}

@@ -18,3 +18,9 @@ properties:
       minItems: 1
       uniqueItems: true
       items: {type: [number, string]}
+  observables:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string}
+    description: observables of the synthetic dataset (default post/measured.py DEFAULT_TRUTH_OBSERVABLES)

@@ -1,0 +1,660 @@
+"""Measured-data diagnosis, the DEM side: simulate every measured condition, synthesize planted data,
+diagnose a dataset (rules in ``rules/diagnosis.smk``; statistics in `post.diagnosis`).
+
+    python -m post.diagnosis_study synthesize --scale S --truth FILE --restitution CSV... --runs DIR --out YAML
+    python -m post.diagnosis_study diagnose   --scale S --measured FILE --restitution CSV... --runs DIR --out DIR
+
+Settings. A measurement's conditions choose what is simulated: a restitution measurement (material,
+drop_height) is one bead drop (decks/restitution.yaml's drop test with that bead and release
+height); a repose or segregation measurement (rubber_fraction) is one funnel heap of that
+composition by volume (decks/repose.yaml's procedure, the scale's ``diagnosis.particles``), measured
+by the laboratory's operators (`post.measured.OBSERVABLES`): one heap serves every observable at its
+rubber fraction. The baseline is the studies' model: decks/materials.yaml, the calibrated
+restitution of the restitution study, the tables' rolling friction.
+
+Seeds. A heap's seed sets its packing (`post.heap.case_seeds`). A bead drop has no randomness of its
+own; its seed draws the release height from the measured release height's uncertainty
+(decks/measured/restitution.yaml ``drop_height_mm.uncertainty``), the one uncertain input of the
+drop, so that n drops give a spread that is the propagated release uncertainty (a drop simulated
+at exactly 340 mm n times would have none, and no surrogate could be weighted). The diagnosis
+uses seeds 0 .. n-1; a synthetic dataset uses seeds from ``SYNTHETIC_SEED_BASE`` on, never one of
+them.
+
+Runs are cached by their deck's content: a run's directory under ``--runs`` is named by the SHA-256
+of its template context and template text, and a run that finished there is reused. A candidate
+that does not act on a setting (rubber density on a pure sand heap) renders the baseline's deck and
+costs nothing; a second dataset against the same candidates runs only what it adds. The report
+states the new runs of each call (``n_dem_runs``).
+
+Held-out prediction by cross-validation over conditions: for each distinct setting (a drop of one
+bead at one height, a heap of one composition), the candidate is fitted to the measurements at all
+other settings and predicts those at this one; the held-out rms of standardised residuals (baseline
+and fitted) is over every measurement predicted this way, so every prediction is of a condition
+its fit never saw. The parameter, its interval and the Bayes factor use all measurements
+(`post.diagnosis.fit_parameter`, `evidence` with every measurement held in). A dataset with a single
+setting has nothing to hold out: its gain is NaN and no cause can be named.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy import stats
+
+from post import config, diagnosis, extensions, heap, measured, repose, restitution, segregation
+from post.io import write_json
+from post.repose_study import restitution_of
+
+__all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize",
+           "diagnose", "main"]
+
+#: Seeds of synthetic datasets start here (the diagnosis's own seeds are 0 .. n-1).
+SYNTHETIC_SEED_BASE = 1_000_000
+RUBBER = "rubber"
+#: Unit a synthetic measurement is written in, and its factor from the base unit.
+WRITTEN_UNITS = {"length": ("mm", 1e3), "angle": ("deg", 1.0), "fraction": ("fraction", 1.0), "coefficient": ("1", 1.0)}
+HEAP_OBSERVABLES = {
+    "angle_lab": "angle_lab_deg", "angle_slicing": "angle_slicing_deg", "angle_conefit": "angle_conefit_deg",
+}
+
+
+class DegenerateRun(ValueError):
+    """A simulated heap gives no number for an observable (no slope, no core): refused, never averaged."""
+
+
+# --------------------------------------------------------------------------- settings
+
+
+@dataclass(frozen=True, order=True)
+class Setting:
+    """What one simulation is: a drop (``material``, ``drop_height_mm``) or a heap (``rubber_fraction``)."""
+
+    kind: str
+    material: str = ""
+    drop_height_mm: float = 0.0
+    rubber_fraction: float = 0.0
+
+    @property
+    def label(self) -> str:
+        if self.kind == "drop":
+            return f"drop {self.material} {self.drop_height_mm:g} mm"
+        return f"heap rubber_fraction {self.rubber_fraction:g}"
+
+
+def setting_of(study: str, conditions: dict) -> Setting:
+    """The simulation a measurement at ``conditions`` of ``study`` needs."""
+    if study == "restitution":
+        return Setting("drop", material=conditions["material"], drop_height_mm=float(conditions["drop_height"]))
+    return Setting("heap", rubber_fraction=float(conditions["rubber_fraction"]))
+
+
+def observables_of(setting: Setting, sand: str) -> tuple[str, ...]:
+    """Observables a setting's simulation gives."""
+    if setting.kind == "drop":
+        return ("rebound_height",)
+    out = ("angle_lab", "angle_slicing", "angle_conefit", "heap_height", "base_radius")
+    if 0.0 < setting.rubber_fraction < 1.0:
+        out += ("sand_fraction_inner", "sand_fraction_outer", "Cs")
+    return out
+
+
+# --------------------------------------------------------------------------- runs
+
+
+@dataclass(frozen=True)
+class Job:
+    """One simulation, ready to run: ``key`` the SHA-256 of its deck's content."""
+
+    kind: str
+    key: str
+    workdir: str
+    payload: dict
+
+
+def _template_text(*names: str) -> str:
+    root = Path(__file__).resolve().parent.parent / "templates"
+    return "".join((root / n).read_text() for n in names)
+
+
+def _key(kind: str, content: dict, templates: tuple[str, ...]) -> str:
+    text = json.dumps(content, sort_keys=True, default=float) + _template_text(*templates)
+    return hashlib.sha256(f"{kind}\n{text}".encode()).hexdigest()
+
+
+def _speed_factor(tables: dict, speed: float) -> float:
+    """e(v) / e_cal of the restitution_speed_exponent feature (1 at the baseline)."""
+    p = tables.get("model_features", {}).get("restitution_speed_exponent", 0.0)
+    if p == 0.0:
+        return 1.0
+    drop = tables["restitution"]["drop_test"]
+    v_cal = math.sqrt(2.0 * drop["gravity"] * (drop["drop_height"] - drop["bead_radius"]))
+    return (speed / v_cal) ** -p
+
+
+def _checked_restitution(e: float, what: str) -> float:
+    if not 0.05 < e <= 1.0:
+        raise ValueError(f"{what}: restitution {e:.4g} outside LIGGGHTS's (0.05, 1]: the candidate's range "
+                         "reaches beyond what the contact model accepts (decks/extensions.yaml)")
+    return e
+
+
+def drop_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs_root: Path) -> Job:
+    """A bead drop of ``setting`` with seed ``seed`` (the release height drawn from its uncertainty)."""
+    drop = dict(tables["restitution"]["drop_test"])
+    mats = tables["materials"]["materials"]
+    u_h = tables["measured_restitution"]["drop_height_mm"]["uncertainty"] * 1e-3
+    names = sorted(mats)
+    rng = np.random.default_rng([seed, int(round(setting.drop_height_mm * 1000)), names.index(setting.material)])
+    drop["drop_height"] = setting.drop_height_mm * 1e-3 + u_h * float(rng.standard_normal())
+    speed = math.sqrt(2.0 * drop["gravity"] * (drop["drop_height"] - drop["bead_radius"]))
+    e = _checked_restitution(restitution_e[setting.material] * _speed_factor(tables, speed), setting.label)
+    contact = drop["contact"]
+    bead, base = dict(mats[setting.material]), mats["wall"]
+    if not contact.get("cohesion"):
+        # a drop deck without a cohesion model: a cohesion value would only change the deck's text
+        bead.pop("cohesion_energy_density", None)
+    context = restitution.drop_context(bead, base, e, drop, contact)
+    key = _key("drop", context, ("drop.in.j2", "_contact.j2"))
+    payload = {"bead": bead, "base": base, "e": e, "drop": drop, "contact": contact}
+    return Job("drop", key, str(runs_root / "drops" / key[:16]), payload)
+
+
+def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs_root: Path) -> Job:
+    """A funnel heap of ``setting``'s composition with seed ``seed`` at the scale's diagnosis size."""
+    rep, scale = tables["repose"], tables["scale"]["diagnosis"]
+    sand = tables["segregation"]["sand_material"]
+    f = setting.rubber_fraction
+    composition = {m: v for m, v in ((sand, 1.0 - f), (RUBBER, f)) if v > 0}
+    case = {"id": setting.label, "composition": composition}
+    features = tables.get("model_features", {})
+    speed = math.sqrt(2.0 * rep["heap"]["gravity"] * rep["funnel"]["outlet_height"])
+    e = {m: _checked_restitution(restitution_e[m] * _speed_factor(tables, speed), setting.label)
+         for m in composition}
+    factor = features.get("particle_restitution_factor", 1.0)
+    for m in composition:
+        _checked_restitution(e[m] * factor, f"{setting.label}, particle-particle")
+    context = heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], e, scale["particles"], seed,
+                                ranks=scale["ranks"],
+                                diameter_scale={RUBBER: features.get("rubber_diameter_scale", 1.0)},
+                                particle_restitution_factor=factor)
+    key = _key("heap", {"context": context, "funnel": rep["funnel"]}, ("heap.in.j2", "_contact.j2"))
+    payload = {"context": context, "funnel": rep["funnel"], "min_insert_fraction": rep["heap"]["min_insert_fraction"],
+               "sand": sand, "composition": composition, "cut_fraction": tables["segregation"]["cut_fraction"],
+               "disagreement_deg": rep["analysis"]["disagreement_deg"], "label": setting.label, "seed": seed}
+    return Job("heap", key, str(runs_root / "heaps" / key[:16]), payload)
+
+
+def prepare(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs_root: Path) -> Job:
+    """The job of one setting and seed under ``tables`` (an extension applied or not)."""
+    return (drop_job if setting.kind == "drop" else heap_job)(tables, restitution_e, setting, seed, Path(runs_root))
+
+
+def _measure_heap(workdir: Path, payload: dict) -> dict:
+    positions, radii, types = repose.read_dump(workdir / "final.vtk")
+    result = repose.measure_repose(positions, radii, disagreement_threshold_deg=payload["disagreement_deg"])
+    where = f"{payload['label']} seed {payload['seed']} ({workdir})"
+    if result.no_slope:
+        raise DegenerateRun(f"{where}: the heap has no slope ({result.no_slope_reason}); its angles are no "
+                            "measurement: raise diagnosis.particles in the scale")
+    d = result.to_dict()
+    out = {"angle_lab": d["angle_lab_deg"], "angle_slicing": d["angle_slicing_deg"],
+           "angle_conefit": d["angle_conefit_deg"], "heap_height": d["lab_height"],
+           "base_radius": d["lab_diameter"] / 2.0}
+    names = list(payload["composition"])
+    if len(names) > 1:
+        in_heap = repose.split_heap(positions, radii)
+        is_sand = types[in_heap] == names.index(payload["sand"]) + 1
+        seg = segregation.analyse_heap(positions[in_heap], radii[in_heap], is_sand, cut_fraction=payload["cut_fraction"])
+        plan = seg["plan_view"]
+        out.update(sand_fraction_inner=plan["sand_fraction_inner"], sand_fraction_outer=plan["sand_fraction_outer"],
+                   Cs=plan["Cs"])
+    bad = [k for k, v in out.items() if v is None or not math.isfinite(v)]
+    if bad:
+        raise DegenerateRun(f"{where}: no value for {', '.join(bad)}")
+    return out
+
+
+def execute(job: Job) -> tuple[dict, bool]:
+    """Run ``job`` unless its directory holds a finished run of the same deck; (observables, ran).
+
+    Observables in base units (m, deg, 1). The result file is written last, atomically: a killed run
+    leaves no result, and the next call runs it again.
+    """
+    workdir = Path(job.workdir)
+    done = workdir / "observables.json"
+    if done.exists():
+        previous = json.loads(done.read_text())
+        if previous.get("key") == job.key:
+            return previous["observables"], False
+    workdir.mkdir(parents=True, exist_ok=True)
+    p = job.payload
+    if job.kind == "drop":
+        result = restitution.simulate_drop(workdir, p["bead"], p["base"], p["e"], p["drop"], p["contact"])
+        obs = {"rebound_height": result.rebound_height_m}
+    else:
+        heap.run_heap(workdir, p["context"], p["funnel"], p["min_insert_fraction"])
+        obs = _measure_heap(workdir, p)
+    tmp = workdir / ".observables.json.tmp"
+    tmp.write_text(json.dumps({"key": job.key, "observables": obs}, indent=2))
+    os.replace(tmp, done)
+    return obs, True
+
+
+class Campaign:
+    """Runs jobs (deduplicated by deck, two at a time by default) and counts the new ones."""
+
+    def __init__(self, workers: int = 1):
+        self.workers = max(1, int(workers))
+        self.results: dict[str, dict] = {}
+        self.new_runs = 0
+
+    def run(self, jobs: list[Job], what: str = "") -> list[dict]:
+        todo = {j.key: j for j in jobs if j.key not in self.results}
+        if todo:
+            print(f"[diagnosis] {what}: {len(todo)} distinct runs ({len(jobs)} asked)", file=sys.stderr, flush=True)
+        items = list(todo.values())
+        if self.workers > 1 and len(items) > 1:
+            with ProcessPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
+                outcomes = list(pool.map(execute, items))
+        else:
+            outcomes = [execute(j) for j in items]
+        for j, (obs, ran) in zip(items, outcomes):
+            self.results[j.key] = obs
+            self.new_runs += int(ran)
+        return [self.results[j.key] for j in jobs]
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def _diagnosis_table(root: Path) -> dict:
+    from post.tables import load_table
+
+    return load_table(root / "decks" / "diagnosis.yaml", "diagnosis")
+
+
+def _setup(root: Path, scale: str, restitution_csvs: list[str]) -> tuple[dict, dict, dict]:
+    tables = config.load_tables(root, scale)
+    if "diagnosis" not in tables["scale"]:
+        raise config.TableError(f"{root}/decks/scales/{scale}.yaml: field 'diagnosis': required by the diagnosis")
+    exts = extensions.load_extensions(tables, root)
+    e = restitution_of(restitution_csvs, tables["repose"]["heap"]["restitution_mapping"])
+    return tables, exts, e
+
+
+def _samples(campaign: Campaign, tables: dict, e: dict, settings: list[Setting], seeds: list[int], runs: Path,
+             what: str) -> dict[Setting, list[dict]]:
+    """Per setting, the observables of each seed (in seed order)."""
+    jobs = [prepare(tables, e, s, k, runs) for s in settings for k in seeds]
+    out = campaign.run(jobs, what)
+    n = len(seeds)
+    return {s: out[i * n:(i + 1) * n] for i, s in enumerate(settings)}
+
+
+# --------------------------------------------------------------------------- synthesize
+
+
+def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[str], runs: Path, out: Path,
+               workers: int = 1) -> dict:
+    """A measured-data file from a truth file: the baseline with the planted extension at its value.
+
+    Each measured value is the mean of ``diagnosis.replicates`` simulations (seeds from
+    SYNTHETIC_SEED_BASE + replicates x truth seed) plus Gaussian noise of the instrument's standard
+    uncertainty (decks/diagnosis.yaml ``measurement_noise``); the recorded uncertainty is that of a
+    measured mean of replicates, sqrt(noise**2 + s**2 / n), s the replicates' standard deviation.
+    The truth's value reaches the file only through the values.
+    """
+    truth = measured.load_truth(truth_path, root)
+    tables, exts, e = _setup(root, scale, restitution_csvs)
+    table = _diagnosis_table(root)
+    noise = table["measurement_noise"]
+    if truth.extension is not None:
+        if truth.extension not in exts:
+            raise config.TableError(f"{truth_path}: field 'extension': {truth.extension!r} is not a candidate of "
+                                    f"{root}/decks/extensions.yaml")
+        tables = extensions.apply(tables, exts[truth.extension], truth.value)
+    n = tables["scale"]["diagnosis"]["replicates"]
+    seeds = [SYNTHETIC_SEED_BASE + n * truth.seed + k for k in range(n)]
+    wanted = []   # (study, observable, conditions, setting)
+    for name in truth.observables:
+        study = next(s for (s, o) in measured.OBSERVABLES if o == name)
+        if study == "restitution":
+            for mat in truth.conditions["material"]:
+                for h in truth.conditions["drop_height"]:
+                    wanted.append((study, name, {"material": mat, "drop_height": float(h)}))
+        else:
+            for f in truth.conditions["rubber_fraction"]:
+                if study == "segregation" and not 0.0 < f < 1.0:
+                    continue
+                wanted.append((study, name, {"rubber_fraction": float(f)}))
+    settings = sorted({setting_of(s, c) for s, _, c in wanted})
+    samples = _samples(Campaign(workers), tables, e, settings, seeds, runs, f"synthesize {truth.dataset}")
+    rng = np.random.default_rng([truth.seed, 7])
+    items = []
+    for study, name, cond in wanted:
+        obs = measured.OBSERVABLES[(study, name)]
+        unit = measured.base_unit(obs.kind)
+        values = np.array([r[name] for r in samples[setting_of(study, cond)]], dtype=float)
+        sd = float(noise[name])
+        value = float(values.mean() + sd * rng.standard_normal())
+        u = math.sqrt(sd**2 + values.var(ddof=1) / len(values))
+        write_unit, factor = WRITTEN_UNITS[obs.kind]
+        items.append({"study": study, "observable": name, "conditions": cond,
+                      "value": round(value * factor, 10), "uncertainty": round(u * factor, 10), "unit": write_unit,
+                      "basis": f"synthetic: mean of {n} simulations plus instrument noise sd {sd:g} {unit}"})
+    doc = {"dataset": truth.dataset, "source": f"synthetic, planted by {truth_path.name} (scale {scale})",
+           "measurements": items}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    tmp.write_text("# Synthetic measured data (python -m post.diagnosis_study synthesize); the planted effect\n"
+                   "# is known only to its truth file.\n" + yaml.safe_dump(doc, sort_keys=False))
+    measured.load_measured(tmp, root)   # the file must pass the loader every dataset passes
+    os.replace(tmp, out)
+    return doc
+
+
+# --------------------------------------------------------------------------- diagnose
+
+
+def _cross_validated(surrogates, y, u, labels, design, confidence) -> diagnosis.Heldout | None:
+    """Leave-one-setting-out predictions of every measurement (module docstring)."""
+    distinct = sorted(set(labels))
+    if len(distinct) < 2:
+        return None
+    n = len(y)
+    z0, z1 = np.empty(n), np.empty(n)
+    for label in distinct:
+        held_in = diagnosis.held_in_by_condition(labels, [label])
+        fit = diagnosis.fit_parameter(surrogates, y, u, held_in, design, confidence=confidence)
+        h = diagnosis.heldout_rmse(surrogates, y, u, fit)
+        z0[h.index], z1[h.index] = h.z_baseline, h.z_fitted
+    r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
+    return diagnosis.Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
+                             gain=r0 / r1 if r1 > 0 else math.inf)
+
+
+def _num(x):
+    return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
+def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting]) -> list[Setting]:
+    mats = [m for m, v in tables["materials"]["materials"].items() if "density" in v]
+    heaps = tables["scale"]["diagnosis"]["heap_proposals"]
+    out = [Setting("drop", material=m, drop_height_mm=float(h)) for m in sorted(mats)
+           for h in table["proposals"]["drop_height"]]
+    if heaps:
+        out += [Setting("heap", rubber_fraction=float(f)) for f in table["proposals"]["rubber_fraction"]]
+    return [s for s in out if s not in measured_settings]
+
+
+def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
+             workers: int = 1) -> dict:
+    """Diagnose one measured-data file; writes diagnosis.json, report.md and figures into ``outdir``."""
+    data = measured.load_measured(measured_path, root)
+    tables, exts, e = _setup(root, scale, restitution_csvs)
+    table = _diagnosis_table(root)
+    thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
+    dscale = tables["scale"]["diagnosis"]
+    seeds = list(range(dscale["seeds"]))
+    campaign = Campaign(workers)
+    ms = data.measurements
+    settings_of = [setting_of(m.study, m.conditions) for m in ms]
+    settings = sorted(set(settings_of))
+    labels = [s.label for s in settings_of]
+    y = np.array([m.value_si for m in ms])
+    u = np.array([m.uncertainty_si for m in ms])
+    proposals = _proposal_settings(tables, table, set(settings))
+    sand = tables["segregation"]["sand_material"]
+    prop_items = [(s, o) for s in proposals for o in observables_of(s, sand) if o in table["measurement_noise"]
+                  and o in ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")]
+
+    def values(samples, setting, name):
+        return np.array([r[name] for r in samples[setting]], dtype=float)
+
+    # 1. the baseline at every measured condition
+    base_samples = _samples(campaign, tables, e, settings + proposals, seeds, runs, "baseline")
+    base = diagnosis.residuals(y, u, [values(base_samples, s, m.observable) for s, m in zip(settings_of, ms)],
+                               flag_z=thresholds.flag_z)
+
+    # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
+    results, per_candidate = [], {}
+    for name, ext in exts.items():
+        design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
+        point_samples = [_samples(campaign, extensions.apply(tables, ext, x), e, settings + proposals, seeds, runs,
+                                  f"{name} = {x:.4g}") for x in design.points]
+        surrogates = [diagnosis.fit_surrogate(design.points, [values(ps, s, m.observable) for ps in point_samples],
+                                              log_x=design.log) for s, m in zip(settings_of, ms)]
+        fit = diagnosis.fit_parameter(surrogates, y, u, np.ones(len(y), bool), design, confidence=thresholds.confidence)
+        ev = diagnosis.evidence(surrogates, y, u, np.ones(len(y), bool), design)
+        held = _cross_validated(surrogates, y, u, labels, design, thresholds.confidence)
+        nan_held = diagnosis.Heldout(np.arange(len(y)), np.full(len(y), np.nan), np.full(len(y), np.nan),
+                                     math.nan, math.nan, math.nan)
+        results.append(diagnosis.CandidateResult(name=name, fit=fit, evidence=ev, heldout=held or nan_held))
+        prop_sur = [diagnosis.fit_surrogate(design.points, [values(ps, s, o) for ps in point_samples], log_x=design.log)
+                    for s, o in prop_items]
+        per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur}
+    decision = diagnosis.name_cause(base, results, thresholds)
+    by_name = {r.name: r for r in results}
+
+    # 4-5. the named (else leading) candidate's residuals and gain
+    leading = decision.named_cause or (decision.verdicts[0].name if decision.verdicts else None)
+
+    def fitted_residuals(name):
+        r, sur = by_name[name], per_candidate[name]["surrogates"]
+        mean, sd = diagnosis.predictive(sur, r.fit)
+        z = (mean - y) / np.sqrt(u**2 + sd**2)
+        chi2 = float(z @ z)
+        dof = len(y) - 1
+        return {"z": [float(v) for v in z], "prediction": [float(v) for v in mean], "chi2": chi2, "dof": dof,
+                "p_value": _num(float(stats.chi2.sf(chi2, dof))) if dof > 0 else None}
+
+    # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
+    next_m = None
+    ranked = [v.name for v in decision.verdicts]
+    if prop_items and len(ranked) >= 2:
+        preds = {}
+        for name in ranked[:2]:
+            m, sd = diagnosis.predictive(per_candidate[name]["proposal_surrogates"], by_name[name].fit)
+            preds[name] = (m, sd)
+        noise = [float(table["measurement_noise"][o]) for _, o in prop_items]
+        pair, props = diagnosis.next_measurement(preds, list(range(len(prop_items))), noise)
+        best = props[0]
+        s, o = prop_items[best.condition]
+        next_m = {"between": list(pair), "setting": s.label, "observable": o, "separation_in_noise": best.separation,
+                  "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
+                  "ranking": [{"setting": prop_items[p.condition][0].label, "observable": prop_items[p.condition][1],
+                               "separation_in_noise": p.separation} for p in props[:8]]}
+    elif not prop_items:
+        next_m = {"reason": "no proposed condition is simulated at this scale (decks/diagnosis.yaml proposals)"}
+
+    def measurement_rows(zs):
+        return [{"index": m.index, "study": m.study, "observable": m.observable, "conditions": m.conditions,
+                 "measured": float(y[i]), "uncertainty": float(u[i]), "simulated": float(base.sim_mean[i]),
+                 "simulated_sd": float(base.sim_sd[i]), "z": float(zs[i])} for i, m in enumerate(ms)]
+
+    named = decision.named_cause
+    gain_src = by_name[leading].heldout if leading else None
+    out = {
+        "dataset": data.dataset, "source": data.source, "scale": scale,
+        "named_cause": named, "reason": decision.reason,
+        "parameter": ({"name": named, "unit": measured.CANDIDATES[named].unit,
+                       "value": by_name[named].fit.best,
+                       "ci95": [by_name[named].fit.low, by_name[named].fit.high],
+                       "interval_kind": by_name[named].fit.kind} if named else None),
+        "baseline": {"measurements": measurement_rows(base.z), "chi2": base.chi2, "dof": base.dof,
+                     "p_value": base.p_value,
+                     "flagged": [{"index": int(ms[d.index].index), "observable": ms[d.index].observable,
+                                  "conditions": ms[d.index].conditions, "difference": d.difference, "z": d.z,
+                                  "sign": d.sign} for d in base.flagged]},
+        "extended": ({"candidate": leading, **fitted_residuals(leading)} if leading else None),
+        "gain": ({"candidate": leading, "heldout_rmse_before": _num(gain_src.rmse_baseline),
+                  "heldout_rmse_after": _num(gain_src.rmse_fitted), "ratio": _num(gain_src.gain)}
+                 if gain_src else None),
+        "evidence": {r.name: {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
+                              "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
+                              "statistic": "log10 Bayes factor against the baseline, uniform prior over the range",
+                              "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
+                              "design": per_candidate[r.name]["design"].describe(),
+                              "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"])}
+                     for r in results},
+        "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
+        "next_measurement": next_m,
+        "n_dem_runs": campaign.new_runs,
+        "n_runs_used": len(campaign.results),
+        "seeds": seeds, "design_points": dscale["design_points"], "particles": dscale["particles"],
+        "thresholds": {k: getattr(thresholds, k) for k in thresholds.__dataclass_fields__},
+    }
+    outdir.mkdir(parents=True, exist_ok=True)
+    plot_residuals(out, outdir / "residuals.png")
+    plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+    (outdir / "report.md").write_text(report(out))
+    write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
+    return out
+
+
+# --------------------------------------------------------------------------- report and figures
+
+
+def _cond(c: dict) -> str:
+    return ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}" for k, v in c.items())
+
+
+def report(d: dict) -> str:
+    """The diagnosis as Markdown: what the baseline gets wrong, the candidates, the decision."""
+    lines = [f"# Diagnosis of `{d['dataset']}` ({d['scale']} scale)", "", f"Source: {d['source']}", "",
+             f"**Named cause: {d['named_cause'] or 'none'}** ({d['reason']}).", ""]
+    b = d["baseline"]
+    lines += [f"## What the baseline gets wrong", "",
+              f"chi2 = {b['chi2']:.2f} over {b['dof']} measurements, p = {b['p_value']:.3g} "
+              f"(threshold {d['thresholds']['discrepancy_p']:g}).", "",
+              "Values in base units (m, deg, 1); simulated: the mean over seeds (their sd).", "",
+              "| # | observable | conditions | measured | simulated (sd) | z |", "|---|---|---|---|---|---|"]
+    for r in b["measurements"]:
+        lines.append(f"| {r['index']} | {r['observable']} | {_cond(r['conditions'])} | {r['measured']:.5g} +- "
+                     f"{r['uncertainty']:.2g} | {r['simulated']:.5g} ({r['simulated_sd']:.2g}) | {r['z']:+.2f} |")
+    lines += ["", "## Candidates", "",
+              "| candidate | fitted value | 95 % interval | log10 BF | held-out gain |", "|---|---|---|---|---|"]
+    for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):
+        gain = "n/a" if ev["heldout_gain"] is None else f"{ev['heldout_gain']:.2f}"
+        lines.append(f"| {name} | {ev['value']:.4g} | [{ev['ci95'][0]:.4g}, {ev['ci95'][1]:.4g}] "
+                     f"({ev['interval_kind']}) | {ev['log10_bayes']:+.2f} | {gain} |")
+    if d["gain"]:
+        g = d["gain"]
+        fmt = lambda x: "n/a" if x is None else f"{x:.3g}"
+        lines += ["", f"Held-out (leave-one-condition-out) rms of standardised residuals, {g['candidate']}: "
+                      f"baseline {fmt(g['heldout_rmse_before'])}, extended {fmt(g['heldout_rmse_after'])}, "
+                      f"ratio {fmt(g['ratio'])}."]
+    nm = d["next_measurement"]
+    if nm and "setting" in nm:
+        lines += ["", f"Next measurement: {nm['observable']} at {nm['setting']} separates {nm['between'][0]} and "
+                      f"{nm['between'][1]} by {nm['separation_in_noise']:.2f} noise units."]
+    elif nm:
+        lines += ["", f"Next measurement: none ({nm['reason']})."]
+    lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap, "
+                  f"{len(d['seeds'])} seeds, {d['design_points']} design points per candidate).", ""]
+    return "\n".join(lines)
+
+
+def plot_residuals(d: dict, path: Path) -> None:
+    """Standardised residuals per measurement: the baseline and the named (or leading) candidate."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = d["baseline"]["measurements"]
+    names = [f"{r['observable']}\n{_cond(r['conditions'])}" for r in rows]
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(rows)), 4.0))
+    ax.bar(x - 0.2, [r["z"] for r in rows], 0.4, label=f"baseline (chi2 {d['baseline']['chi2']:.1f})")
+    if d["extended"]:
+        ax.bar(x + 0.2, d["extended"]["z"], 0.4,
+               label=f"{d['extended']['candidate']} fitted (chi2 {d['extended']['chi2']:.1f})")
+    for level in (-2, 2):
+        ax.axhline(level, color="0.6", lw=0.8, ls="--")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(x, names, fontsize=7)
+    ax.set_ylabel("(simulated - measured) / combined sd")
+    ax.set_title(f"{d['dataset']}: named cause {d['named_cause'] or 'none'} ({d['reason']})", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_candidates(results, per_candidate, base, path: Path) -> None:
+    """Each candidate's chi2 profile over its range, its interval and the baseline's chi2."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(results)
+    cols = min(4, n)
+    rows = int(math.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    for ax, r in zip(axes.flat, results):
+        ax.plot(r.fit.grid, r.fit.profile, lw=1.2)
+        ax.axvspan(r.fit.low, r.fit.high, color="C1", alpha=0.2, lw=0)
+        ax.axvline(r.fit.design.baseline, color="k", lw=0.8, ls=":")
+        ax.plot(r.fit.design.points, np.interp(r.fit.design.points, r.fit.grid, r.fit.profile), "k.", ms=4)
+        ax.set_title(f"{r.name}\nlog10 BF {r.evidence.log10_bayes:+.1f}, gain {r.heldout.gain:.2f}", fontsize=8)
+        ax.set_xlabel(measured.CANDIDATES[r.name].unit, fontsize=7)
+        ax.set_ylabel("chi2", fontsize=7)
+        if r.fit.design.log:
+            ax.set_xscale("log")
+        ax.tick_params(labelsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    fig.suptitle(f"chi2 profiles (baseline chi2 {base.chi2:.1f}; dotted: baseline value; band: 95 % interval)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- command line
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m post.diagnosis_study", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in ("synthesize", "diagnose"):
+        p = sub.add_parser(name)
+        p.add_argument("--root", default=".")
+        p.add_argument("--scale", default="default")
+        p.add_argument("--restitution", nargs="+", required=True, help="restitution calibration CSVs")
+        p.add_argument("--runs", required=True, help="run cache directory (shared by every dataset)")
+        p.add_argument("--workers", type=int, default=1, help="simulations at a time (each of the scale's ranks)")
+        if name == "synthesize":
+            p.add_argument("--truth", required=True)
+            p.add_argument("--out", required=True, help="measured-data YAML to write")
+        else:
+            p.add_argument("--measured", required=True)
+            p.add_argument("--out", required=True, help="output directory")
+    args = parser.parse_args(argv)
+    root = Path(args.root)
+    try:
+        if args.command == "synthesize":
+            synthesize(root, args.scale, Path(args.truth), args.restitution, Path(args.runs), Path(args.out),
+                       args.workers)
+        else:
+            d = diagnose(root, args.scale, Path(args.measured), args.restitution, Path(args.runs), Path(args.out),
+                         args.workers)
+            print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
+    except (config.TableError, DegenerateRun) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
