@@ -4,6 +4,8 @@
 #   snakemake --cores 2                       every study at the default scale (results/)
 #   snakemake --cores 2 --config scale=smoke  a quick preview (results/smoke/)
 #   snakemake --cores 2 equivalence           the heap shortcuts against the reference decks
+#   snakemake --cores 2 diagnose --config measured=FILE    what the simulation gets wrong, and why
+#   snakemake --cores 2 synthesize --config truth=FILE     measured data with a planted effect
 #
 # Tables users edit: decks/*.yaml (schemas in post/schemas/); deck templates: templates/;
 # analysis: post/. One rule module per study:
@@ -11,9 +13,11 @@
 include: "rules/common.smk"
 include: "rules/restitution.smk"
 include: "rules/repose.smk"
+include: "rules/animation.smk"
 include: "rules/segregation.smk"
 include: "rules/parametric.smk"
 include: "rules/equivalence.smk"
+include: "rules/diagnosis.smk"
 
 
 rule all:
@@ -22,4 +26,5 @@ rule all:
         repose_outputs(),
         segregation_outputs(),
         parametric_outputs(),
+        repose_animation_outputs(),
     default_target: True

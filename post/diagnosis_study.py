@@ -398,10 +398,18 @@ def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting
 
 
 def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
-             workers: int = 1) -> dict:
-    """Diagnose one measured-data file; writes diagnosis.json, report.md and figures into ``outdir``."""
+             workers: int = 1, figures: bool = True, candidates: list[str] | None = None) -> dict:
+    """Diagnose one measured-data file; writes diagnosis.json, report.md and (``figures``) the figures
+    into ``outdir``. ``candidates``: a subset of decks/extensions.yaml (default all), e.g. to afford
+    a large scale; the report names the candidates that were tried."""
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
+    if candidates:
+        unknown = [c for c in candidates if c not in exts]
+        if unknown:
+            raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml "
+                                    f"(known: {', '.join(exts)})")
+        exts = {c: exts[c] for c in candidates}
     table = _diagnosis_table(root)
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     dscale = tables["scale"]["diagnosis"]
@@ -461,11 +469,15 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
     next_m = None
     ranked = [v.name for v in decision.verdicts]
-    if prop_items and len(ranked) >= 2:
+    if prop_items and ranked:
         preds = {}
         for name in ranked[:2]:
             m, sd = diagnosis.predictive(per_candidate[name]["proposal_surrogates"], by_name[name].fit)
             preds[name] = (m, sd)
+        if len(preds) < 2:   # one candidate tried: separate it from the baseline (its surrogates there)
+            sur = per_candidate[ranked[0]]["proposal_surrogates"]
+            at = [s.predict([per_candidate[ranked[0]]["design"].baseline]) for s in sur]
+            preds["baseline"] = (np.array([m[0] for m, _ in at]), np.array([se[0] for _, se in at]))
         noise = [float(table["measurement_noise"][o]) for _, o in prop_items]
         pair, props = diagnosis.next_measurement(preds, list(range(len(prop_items))), noise)
         best = props[0]
@@ -507,6 +519,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               "design": per_candidate[r.name]["design"].describe(),
                               "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"])}
                      for r in results},
+        "candidates_tried": list(exts),
         "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
         "next_measurement": next_m,
         "n_dem_runs": campaign.new_runs,
@@ -515,11 +528,70 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         "thresholds": {k: getattr(thresholds, k) for k in thresholds.__dataclass_fields__},
     }
     outdir.mkdir(parents=True, exist_ok=True)
-    plot_residuals(out, outdir / "residuals.png")
-    plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+    if figures:
+        plot_residuals(out, outdir / "residuals.png")
+        plot_candidates(results, per_candidate, base, outdir / "candidates.png")
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
     return out
+
+
+# --------------------------------------------------------------------------- power
+
+
+def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdir: Path, planted: dict[str, list[float]],
+          seeds: list[int], null_seeds: list[int], observables: list[str], conditions: dict, workers: int = 1):
+    """How often the diagnosis names the planted cause, a wrong one, or one where none was planted.
+
+    ``planted``: candidate -> magnitudes; each (candidate, magnitude, truth seed) and each null seed
+    is one synthetic dataset (truth files written to ``outdir/truths``), synthesized and diagnosed as
+    any dataset. Returns (per-dataset rows, summary rows) as DataFrames and writes them as
+    ``power_runs.csv`` and ``power.csv``: per candidate and magnitude the share of right causes,
+    wrong causes, and of truths inside the reported 95 % interval (of the planted candidate's fit,
+    named or not); for the null the false-alarm share; with the datasets' count.
+    """
+    import pandas as pd
+
+    from post.io import write_csv
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    jobs = [(c, v, k) for c, values in planted.items() for v in values for k in seeds] + [(None, None, k) for k in null_seeds]
+    rows = []
+    for cand, value, k in jobs:
+        name = f"power-{cand or 'none'}-{value if value is not None else 0:g}-seed{k}"
+        truth = {"dataset": name, "extension": cand or "none", "value": value, "seed": k, "observables": observables}
+        if conditions:
+            truth["conditions"] = conditions
+        tpath = outdir / "truths" / f"{name}.yaml"
+        tpath.parent.mkdir(parents=True, exist_ok=True)
+        tpath.write_text(yaml.safe_dump(truth, sort_keys=False))
+        mpath = outdir / "synthetic" / f"{name}.yaml"
+        synthesize(root, scale, tpath, restitution_csvs, runs, mpath, workers)
+        d = diagnose(root, scale, mpath, restitution_csvs, runs, outdir / "diagnoses" / name, workers, figures=False)
+        ev = d["evidence"].get(cand) if cand else None
+        rows.append({"candidate": cand or "none", "value": value, "truth_seed": k, "named_cause": d["named_cause"],
+                     "reason": d["reason"], "right": d["named_cause"] == cand if cand else None,
+                     "wrong": (d["named_cause"] is not None and d["named_cause"] != cand),
+                     "fitted": ev["value"] if ev else None, "ci_low": ev["ci95"][0] if ev else None,
+                     "ci_high": ev["ci95"][1] if ev else None,
+                     "in_interval": (ev["ci95"][0] <= value <= ev["ci95"][1]) if ev else None,
+                     "gain": d["gain"]["ratio"] if d["gain"] else None, "baseline_p": d["baseline"]["p_value"],
+                     "n_dem_runs": d["n_dem_runs"]})
+        print(f"[power] {name}: named {d['named_cause']} ({d['reason']})", file=sys.stderr, flush=True)
+    runs_df = pd.DataFrame(rows)
+    summary = []
+    for (cand, value), g in runs_df.groupby(["candidate", "value"], dropna=False, sort=False):
+        planted_row = cand != "none"
+        summary.append({"candidate": cand, "value": value, "datasets": len(g),
+                        "right_cause": float(g["right"].mean()) if planted_row else None,
+                        "wrong_cause": float(g["wrong"].mean()),
+                        "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
+                        "interval_coverage": float(g["in_interval"].mean()) if planted_row else None,
+                        "median_gain": float(g["gain"].median()) if planted_row else None})
+    summary_df = pd.DataFrame(summary)
+    write_csv(runs_df, outdir / "power_runs.csv")
+    write_csv(summary_df, outdir / "power.csv")
+    return runs_df, summary_df
 
 
 # --------------------------------------------------------------------------- report and figures
@@ -542,7 +614,7 @@ def report(d: dict) -> str:
     for r in b["measurements"]:
         lines.append(f"| {r['index']} | {r['observable']} | {_cond(r['conditions'])} | {r['measured']:.5g} +- "
                      f"{r['uncertainty']:.2g} | {r['simulated']:.5g} ({r['simulated_sd']:.2g}) | {r['z']:+.2f} |")
-    lines += ["", "## Candidates", "",
+    lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
               "| candidate | fitted value | 95 % interval | log10 BF | held-out gain |", "|---|---|---|---|---|"]
     for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):
         gain = "n/a" if ev["heldout_gain"] is None else f"{ev['heldout_gain']:.2f}"
@@ -627,7 +699,7 @@ def plot_candidates(results, per_candidate, base, path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.diagnosis_study", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for name in ("synthesize", "diagnose"):
+    for name in ("synthesize", "diagnose", "power"):
         p = sub.add_parser(name)
         p.add_argument("--root", default=".")
         p.add_argument("--scale", default="default")
@@ -637,18 +709,37 @@ def main(argv: list[str] | None = None) -> int:
         if name == "synthesize":
             p.add_argument("--truth", required=True)
             p.add_argument("--out", required=True, help="measured-data YAML to write")
+        elif name == "power":
+            p.add_argument("--planted", nargs="+", required=True, metavar="CANDIDATE=V1,V2",
+                           help="candidates and magnitudes, e.g. speed_dependent_restitution=0.02,0.05")
+            p.add_argument("--seeds", type=int, default=5, help="truth seeds per magnitude")
+            p.add_argument("--null-seeds", type=int, default=10, help="truth seeds of the null (no extension)")
+            p.add_argument("--observables", nargs="+", default=list(measured.DEFAULT_TRUTH_OBSERVABLES))
+            p.add_argument("--drop-heights", nargs="+", type=float, default=None, help="mm (default: the truth default)")
+            p.add_argument("--out", required=True, help="output directory")
         else:
             p.add_argument("--measured", required=True)
+            p.add_argument("--candidates", nargs="*", default=None, help="a subset of decks/extensions.yaml")
             p.add_argument("--out", required=True, help="output directory")
     args = parser.parse_args(argv)
     root = Path(args.root)
     try:
-        if args.command == "synthesize":
+        if args.command == "power":
+            planted = {}
+            for item in args.planted:
+                cand, _, values = item.partition("=")
+                planted[cand] = [float(v) for v in values.split(",")]
+            conditions = {"drop_height": args.drop_heights} if args.drop_heights else {}
+            _, summary = power(root, args.scale, args.restitution, Path(args.runs), Path(args.out), planted,
+                               list(range(args.seeds)), list(range(args.null_seeds)), args.observables, conditions,
+                               args.workers)
+            print(summary.to_string(index=False))
+        elif args.command == "synthesize":
             synthesize(root, args.scale, Path(args.truth), args.restitution, Path(args.runs), Path(args.out),
                        args.workers)
         else:
             d = diagnose(root, args.scale, Path(args.measured), args.restitution, Path(args.runs), Path(args.out),
-                         args.workers)
+                         args.workers, candidates=args.candidates)
             print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
     except (config.TableError, DegenerateRun) as err:
         print(f"error: {err}", file=sys.stderr)

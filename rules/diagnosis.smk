@@ -1,0 +1,94 @@
+# Measured-data diagnosis (decks/extensions.yaml, decks/diagnosis.yaml, post/diagnosis_study.py,
+# post/diagnosis.py):
+#   snakemake --cores 2 diagnose   --config measured=FILE [scale=S] [candidates=a,b]
+#                                                                    -> results/[S/]diagnosis/<dataset>/
+#   snakemake --cores 2 synthesize --config truth=FILE [scale=S]     -> results/[S/]synthetic/<dataset>.yaml
+# A measured-data or truth file is validated here, at parse time: a bad file stops the workflow
+# before any simulation, naming the file, the measurement and the field.
+
+from post.measured import MeasuredDataError, load_measured, load_truth
+
+DIAGNOSIS_RUNS = f"{OUT}/diagnosis/runs"   # shared by every dataset: runs are cached by deck content
+DIAGNOSIS_SCALE = TABLES["scale"]["diagnosis"]
+PARTICLE_MATERIALS = [m for m, v in TABLES["materials"]["materials"].items() if "density" in v]
+# a subset of decks/extensions.yaml's candidates (default: all of them)
+CANDIDATES = [c for c in str(config.get("candidates", "")).split(",") if c]
+
+try:
+    MEASURED = load_measured(config.get("measured", "decks/measured/paper.yaml"), workflow.basedir)
+    TRUTH = load_truth(config["truth"], workflow.basedir) if "truth" in config else None
+except MeasuredDataError as err:
+    sys.exit(f"Error in the measured data:\n{err}")
+
+
+def diagnosis_outputs(dataset):
+    return [f"{OUT}/diagnosis/{dataset}/{name}" for name in ("diagnosis.json", "report.md")]
+
+
+rule diagnose:
+    """The diagnosis of --config measured=FILE (default: the paper's data)."""
+    input:
+        diagnosis_outputs(MEASURED.dataset),
+
+
+rule synthesize:
+    """A synthetic measured-data file from --config truth=FILE."""
+    input:
+        f"{OUT}/synthetic/{TRUTH.dataset}.yaml" if TRUTH else [],
+
+
+rule diagnosis:
+    """Baseline residuals, every candidate's design, fit, evidence and held-out prediction, the named cause."""
+    output:
+        json=f"{OUT}/diagnosis/{{dataset}}/diagnosis.json",
+        report=f"{OUT}/diagnosis/{{dataset}}/report.md",
+        residuals=report(f"{OUT}/diagnosis/{{dataset}}/residuals.png", caption="captions/diagnosis_residuals.rst",
+                         category="Diagnosis"),
+        candidates=report(f"{OUT}/diagnosis/{{dataset}}/candidates.png", caption="captions/diagnosis_candidates.rst",
+                          category="Diagnosis"),
+    input:
+        measured=str(MEASURED.path),
+        restitution=restitution_for(PARTICLE_MATERIALS),
+        templates=["templates/heap.in.j2", "templates/drop.in.j2", "templates/_contact.j2"],
+    params:
+        # what the diagnosis depends on beyond its inputs: editing a table reruns it (runs stay cached)
+        tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
+        scale=DIAGNOSIS_SCALE,
+        workers=max(1, 2 // DIAGNOSIS_SCALE["ranks"]),
+        candidates=" ".join(CANDIDATES),
+    threads: 2
+    wildcard_constraints:
+        dataset=MEASURED.dataset,
+    log:
+        f"{OUT}/logs/diagnosis/{{dataset}}.log",
+    benchmark:
+        f"{OUT}/benchmarks/diagnosis/{{dataset}}.tsv"
+    shell:
+        "{PYTHON} -m post.diagnosis_study diagnose --root {BASEDIR} --scale {SCALE} --measured {input.measured}"
+        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers {params.workers}"
+        " --candidates {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
+
+
+# Defined only with a truth file: a synthetic dataset diagnosed later is then an input file like any
+# measured data, not an output whose recipe disappeared.
+if TRUTH:
+
+  rule synthetic_dataset:
+    """The baseline with the truth's planted extension, at its seed, with instrument noise."""
+    output:
+        f"{OUT}/synthetic/{TRUTH.dataset}.yaml",
+    input:
+        truth=str(TRUTH.path),
+        restitution=restitution_for(PARTICLE_MATERIALS),
+        templates=["templates/heap.in.j2", "templates/drop.in.j2", "templates/_contact.j2"],
+    params:
+        tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
+        scale=DIAGNOSIS_SCALE,
+        workers=max(1, 2 // DIAGNOSIS_SCALE["ranks"]),
+    threads: 2
+    log:
+        f"{OUT}/logs/synthetic/{TRUTH.dataset}.log",
+    shell:
+        "{PYTHON} -m post.diagnosis_study synthesize --root {BASEDIR} --scale {SCALE} --truth {input.truth}"
+        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers {params.workers}"
+        " --out {output} > {log} 2>&1"

@@ -1,0 +1,148 @@
+"""The table of candidate extensions: checked against the tables, applied only through table values."""
+
+import json
+
+import pytest
+
+from post import config, extensions, heap, measured
+from post.diagnosis_study import Setting, prepare
+from post.tables import TableError
+from tests.conftest import ROOT, copy_project
+
+E = {"sand": 0.703, "rubber": 0.30}
+
+
+@pytest.fixture(scope="module")
+def tables():
+    return config.load_tables(ROOT, "smoke")
+
+
+@pytest.fixture(scope="module")
+def exts(tables):
+    return extensions.load_extensions(tables, ROOT)
+
+
+def test_the_table_names_every_candidate_of_the_catalogue(exts):
+    assert set(exts) == set(measured.CANDIDATES)
+
+
+def test_polydispersity_span_keeps_the_mean_and_reaches_the_sieve(tables):
+    sizes = tables["repose"]["heap"]["particle_diameters"]
+    out = extensions.stretched(sizes, 2.0)
+    assert sum(out) / len(out) == pytest.approx(sum(sizes) / len(sizes))
+    assert max(out) / min(out) == pytest.approx(2.0)
+    assert extensions.stretched(sizes, extensions.span_of(sizes)) == pytest.approx(sizes)
+    with pytest.raises(ValueError, match="at least 1"):
+        extensions.stretched(sizes, 0.9)
+    assert min(extensions.stretched([1.0, 3.0], 1e9)) > 0
+
+
+def _context(tables, composition, **kw):
+    rep = tables["repose"]
+    case = {"id": "x", "composition": composition}
+    return heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], E, 500, 0, **kw)
+
+
+@pytest.mark.parametrize("name", sorted(measured.CANDIDATES))
+def test_every_candidate_at_its_baseline_renders_the_studies_decks(tables, exts, name, tmp_path):
+    ext = exts[name]
+    changed = extensions.apply(tables, ext, ext.baseline)
+    for setting in (Setting("heap", rubber_fraction=0.5), Setting("drop", material="rubber", drop_height_mm=340.0)):
+        assert prepare(changed, E, setting, 1, tmp_path).key == prepare(tables, E, setting, 1, tmp_path).key
+
+
+@pytest.mark.parametrize("name", sorted(measured.CANDIDATES))
+def test_every_candidate_away_from_its_baseline_changes_a_mixture_heap(tables, exts, name, tmp_path):
+    ext = exts[name]
+    mix = Setting("heap", rubber_fraction=0.5)
+    assert prepare(extensions.apply(tables, ext, ext.high), E, mix, 1, tmp_path).key != \
+        prepare(tables, E, mix, 1, tmp_path).key
+
+
+def test_what_each_candidate_changes_in_the_deck(tables, exts):
+    base = _context(tables, {"sand": 0.5, "rubber": 0.5})
+    # size ratio: the rubber templates' radii scale, the sand's do not
+    t = extensions.apply(tables, exts["size_ratio"], 1.5)
+    ctx = _context(t, {"sand": 0.5, "rubber": 0.5}, diameter_scale={"rubber": t["model_features"]["rubber_diameter_scale"]})
+    radii = {m: sorted(x["radius"] for x in ctx["templates"] if x["material"] == m) for m in ("sand", "rubber")}
+    base_radii = sorted(x["radius"] for x in base["templates"] if x["material"] == "sand")
+    assert radii["sand"] == pytest.approx(base_radii)
+    assert radii["rubber"] == pytest.approx([1.5 * r for r in base_radii])
+    # equal volume fractions: fewer, larger rubber particles (number weight / 1.5**3)
+    w = {m: sum(x["weight"] for x in ctx["templates"] if x["material"] == m) for m in ("sand", "rubber")}
+    assert w["rubber"] / w["sand"] == pytest.approx(1.5**-3)
+    # particle-particle restitution: particle pairs scaled, particle-wall pairs kept
+    ctx = _context(tables, {"sand": 0.5, "rubber": 0.5}, particle_restitution_factor=0.5)
+    e0, e1 = base["props"]["per_pair"]["coefficientRestitution"], ctx["props"]["per_pair"]["coefficientRestitution"]
+    n = 3   # sand, rubber, wall: row-major 3 x 3
+    for i in range(n):
+        for j in range(n):
+            expected = e0[i * n + j] * (1.0 if 2 in (i, j) else 0.5)
+            assert e1[i * n + j] == pytest.approx(expected)
+    # cross friction: the sand-rubber entry only
+    t = extensions.apply(tables, exts["cross_friction"], 0.2)
+    f0 = base["props"]["per_pair"]["coefficientFriction"]
+    f1 = _context(t, {"sand": 0.5, "rubber": 0.5})["props"]["per_pair"]["coefficientFriction"]
+    assert [i for i in range(9) if f0[i] != f1[i]] == [1, 3] and f1[1] == 0.2
+    # cohesion: the SJKR model switched on, and its energy density in the deck
+    t = extensions.apply(tables, exts["cohesion"], 5000.0)
+    ctx = _context(t, {"sand": 1.0})
+    assert ctx["contact"]["cohesion"] == "sjkr"
+    assert ctx["props"]["per_pair"]["cohesionEnergyDensity"] == [5000.0] * 4
+
+
+def test_speed_dependent_restitution_acts_on_a_drop_at_another_height_only(tables, exts, tmp_path):
+    t = extensions.apply(tables, exts["speed_dependent_restitution"], 0.2)
+    at = lambda tab, h, seed: prepare(tab, E, Setting("drop", material="sand", drop_height_mm=h), seed, tmp_path)
+    cal = at(t, 340.0, 0).payload["e"] / E["sand"]
+    low = at(t, 85.0, 0).payload["e"] / E["sand"]
+    assert cal == pytest.approx(1.0, abs=0.002)   # the calibration drop (its release height jittered by 1 mm)
+    v_ratio = ((at(t, 85.0, 0).payload["drop"]["drop_height"] - 0.005) / (0.340 - 0.005)) ** 0.5
+    assert low == pytest.approx(v_ratio**-0.2)
+    # seeds draw different release heights; a seed's drop is reproducible
+    assert at(tables, 340.0, 0).key == at(tables, 340.0, 0).key != at(tables, 340.0, 1).key
+
+
+def _write_extensions(tmp_path, edit):
+    import yaml
+
+    root = copy_project(tmp_path)
+    path = root / "decks" / "extensions.yaml"
+    table = yaml.safe_load(path.read_text())
+    edit(table["candidates"])
+    path.write_text(yaml.safe_dump(table))
+    return root
+
+
+BAD = {
+    "unknown candidate": (lambda c: c.update(moisture=dict(c["cohesion"])), ["'moisture'", "unknown candidate"]),
+    "baseline not the tables'": (lambda c: c["rubber_density"].update(baseline=1200.0),
+                                 ["'rubber_density'", "field 'baseline'", "not the tables' value 1300"]),
+    "range not increasing": (lambda c: c["cross_friction"].update(range=[0.9, 0.1]),
+                             ["'cross_friction'", "field 'range'", "not increasing"]),
+    "range outside the physics": (lambda c: c["polydispersity"].update(range=[0.5, 2.0]),
+                                  ["'polydispersity'", "field 'range.0'", "outside"]),
+    "baseline outside the range": (lambda c: c["rubber_density"].update(range=[1400.0, 2600.0]),
+                                   ["'rubber_density'", "field 'baseline'", "outside the range"]),
+    "unknown model feature": (lambda c: c["size_ratio"].update(change={"model": "rubber_scale"}),
+                              ["'size_ratio'", "field 'change.model'", "unknown model feature"]),
+    "path naming nothing": (lambda c: c["rubber_density"].update(change={"materials": "materials.rubber.densty"}),
+                            ["'rubber_density'", "field 'change.materials'", "names no value"]),
+    "two kinds of change": (lambda c: c["size_ratio"].update(change={"model": "rubber_diameter_scale",
+                                                                     "heap_span": "particle_diameters"}),
+                            ["'size_ratio'", "field 'change'", "exactly one"]),
+    "quoted number": (lambda c: c["rubber_density"].update(baseline="1300"), ["baseline"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_a_bad_extensions_table_is_rejected_naming_file_candidate_and_field(tmp_path, case):
+    edit, words = BAD[case]
+    root = _write_extensions(tmp_path, edit)
+    tables = config.load_tables(root, "smoke")
+    with pytest.raises(TableError) as err:
+        extensions.load_extensions(tables, root)
+    message = str(err.value)
+    assert "decks/extensions.yaml" in message
+    for word in words:
+        assert word in message, f"{word!r} not in {message!r}"

@@ -1,0 +1,127 @@
+"""The measured-data diagnosis end to end: real Snakemake runs of the smoke scale with real LIGGGHTS drops.
+
+A synthetic dataset with a planted speed-dependent restitution (the candidate that acts on the drop
+test) must be diagnosed as such, its exponent recovered within the reported interval, with a
+held-out gain of at least 2; a dataset planted with nothing must name no cause. The planted
+magnitude is the smallest of the measured power table (README, "Measured-data diagnosis", from
+``python -m post.diagnosis_study power``) at which every one of its 10 datasets met all three
+conditions (named, truth inside the interval, gain >= 2): 0.12 (at 0.08: 7 of 10).
+Heaps at the smoke scale have no slope, so these datasets hold drop-test measurements only.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from tests.conftest import copy_project
+
+pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
+
+#: Planted exponent p of e ~ v**-p (module docstring: from the measured power table).
+PLANTED_EXPONENT = 0.12
+#: Truth seeds not used by the power table (0-9 planted, 0-19 null): these datasets are new draws.
+PLANTED_SEED, NULL_SEED = 31, 32
+DROPS = {"observables": ["rebound_height"], "conditions": {"drop_height": [340.0, 170.0, 85.0]}}
+
+
+def snakemake(work, *args, timeout=1200):
+    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args], cwd=work,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def synthesize_and_diagnose(work, name, truth):
+    path = work / "truths" / f"{name}.yaml"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(yaml.safe_dump({"dataset": name, **truth, **DROPS}))
+    proc = snakemake(work, "synthesize", "--config", "scale=smoke", f"truth={path}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    measured = work / "results" / "smoke" / "synthetic" / f"{name}.yaml"
+    proc = snakemake(work, "diagnose", "--config", "scale=smoke", f"measured={measured}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    out = work / "results" / "smoke" / "diagnosis" / name
+    return json.loads((out / "diagnosis.json").read_text()), out, measured
+
+
+@pytest.fixture(scope="module")
+def diagnosed(tmp_path_factory):
+    work = copy_project(tmp_path_factory.mktemp("diagnosis"))
+    planted = synthesize_and_diagnose(work, "dataset-a", {"extension": "speed_dependent_restitution",
+                                                        "value": PLANTED_EXPONENT, "seed": PLANTED_SEED})
+    null = synthesize_and_diagnose(work, "dataset-b", {"extension": "none", "value": None, "seed": NULL_SEED})
+    return work, planted, null
+
+
+def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
+    _, (d, out, _), _ = diagnosed
+    assert d["baseline"]["p_value"] < d["thresholds"]["discrepancy_p"]
+    assert d["named_cause"] == "speed_dependent_restitution", d["reason"]
+    low, high = d["parameter"]["ci95"]
+    assert low <= PLANTED_EXPONENT <= high
+    assert d["gain"]["ratio"] >= 2.0
+    assert d["extended"]["chi2"] < d["baseline"]["chi2"]
+    for key in ("dataset", "named_cause", "reason", "parameter", "baseline", "extended", "gain", "evidence",
+                "next_measurement", "n_dem_runs"):
+        assert key in d
+    assert set(d["evidence"]) == {"size_ratio", "polydispersity", "rubber_density", "cross_friction", "cohesion",
+                                  "pp_restitution", "speed_dependent_restitution"}
+    for name in ("report.md", "residuals.png", "candidates.png"):
+        assert (out / name).stat().st_size > 500
+    assert "speed_dependent_restitution" in (out / "report.md").read_text()
+
+
+def test_nothing_planted_names_nothing(diagnosed):
+    _, _, (d, _, _) = diagnosed
+    assert d["named_cause"] is None
+    assert d["reason"] == "no significant discrepancy"
+    assert d["parameter"] is None
+
+
+def test_the_second_dataset_runs_no_new_design_simulations(diagnosed):
+    _, (planted, _, _), (null, _, _) = diagnosed
+    assert planted["n_dem_runs"] > 50        # baseline and every candidate's design
+    assert null["n_dem_runs"] == 0           # the same conditions: every run is in the cache
+
+
+def test_the_truth_reaches_the_diagnosis_only_through_the_measurements(diagnosed):
+    _, (_, _, measured), _ = diagnosed
+    text = measured.read_text()
+    assert "speed_dependent" not in text and f"{PLANTED_EXPONENT:g}" not in text.split("measurements:")[0]
+    data = yaml.safe_load(text)
+    assert set(data) == {"dataset", "source", "measurements"}
+    assert len(data["measurements"]) == 6     # 2 materials x 3 drop heights
+
+
+BAD_MEASURED = {
+    "unit": ({"unit": "deg"}, ["measurement 0", "field 'unit'"]),
+    "uncertainty": ({"uncertainty": 0.0}, ["measurement 0", "field 'uncertainty'"]),
+    "quoted number": ({"value": "170.0"}, ["measurement 0", "field 'value'", "quoted"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MEASURED))
+def test_a_bad_measured_file_stops_the_workflow_before_any_run(tmp_path, case):
+    work = copy_project(tmp_path)
+    change, words = BAD_MEASURED[case]
+    item = {"study": "restitution", "observable": "rebound_height",
+            "conditions": {"material": "sand", "drop_height": 340.0}, "value": 170.0, "uncertainty": 1.0,
+            "unit": "mm", **change}
+    path = work / "bad.yaml"
+    path.write_text(yaml.safe_dump({"dataset": "bad", "source": "test", "measurements": [item]}))
+    proc = snakemake(work, "diagnose", "--config", "scale=smoke", f"measured={path}", timeout=300)
+    assert proc.returncode != 0
+    for word in [str(path)] + words:
+        assert word in proc.stderr + proc.stdout, word
+    assert not (work / "results").exists()
+
+
+def test_a_bad_truth_file_stops_the_workflow_before_any_run(tmp_path):
+    work = copy_project(tmp_path)
+    path = work / "truth.yaml"
+    path.write_text(yaml.safe_dump({"dataset": "t", "extension": "moisture", "value": 1.0, "seed": 0}))
+    proc = snakemake(work, "synthesize", "--config", "scale=smoke", f"truth={path}", timeout=300)
+    assert proc.returncode != 0
+    assert str(path) in proc.stderr and "field 'extension'" in proc.stderr
+    assert not (work / "results").exists()
