@@ -135,8 +135,28 @@ def heap_context(
     }
 
 
-def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_fraction: float) -> dict:
+def progress_line(context: Mapping, values: Mapping[str, float], markers: set) -> str:
+    """A running heap's state in words, from one thermo row of templates/heap.in.j2.
+
+    ``values``: the thermo columns by their printed names (LIGGGHTS cuts ``v_in_funnel`` to
+    ``in_funne``); ``markers``: the deck's printed markers so far. Stage: ``fill`` until the deck
+    prints HEAP_FILLED, then ``discharge``; the simulated time (s), the particles in the run and
+    in the funnel, and the translational kinetic energy over the stage's settling threshold (the
+    stage ends when it falls below 1).
+    """
+    stage = "discharge" if "HEAP_FILLED" in markers else "fill"
+    threshold = context[stage]["energy_threshold"]
+    in_funnel = next(v for k, v in values.items() if "in_funne" in k)
+    return (f"{stage}: t = {values['Time']:.3f} s, {int(values['Atoms'])} particles, {int(in_funnel)} in the "
+            f"funnel, kinetic energy {values['KinEng'] / threshold:.3g} x the settling threshold")
+
+
+def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_fraction: float,
+             progress_every_s: float = 30.0) -> dict:
     """Render and run one heap in ``workdir``; check it; write and return ``heap.json``.
+
+    Every ``progress_every_s`` seconds of wall time the heap's state (`progress_line`) goes to
+    stderr, which the workflow's job log holds: ``tail -f`` it to follow a running heap.
 
     A heap that already ran to completion in ``workdir`` from the identical deck and funnel is
     not run again: its ``heap.json`` is returned (calibration and study share heaps this way).
@@ -156,7 +176,8 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
         old.unlink()
     funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
     run = liggghts.run_liggghts(deck, ranks=context["ranks"], rayleigh_limit=context["rayleigh_limit"],
-                                hertz_limit=context["hertz_limit"], label=workdir.name)
+                                hertz_limit=context["hertz_limit"], label=workdir.name,
+                                progress_every_s=progress_every_s, describe=lambda values, markers: progress_line(context, values, markers))
     screen = run.screen.read_text(errors="replace")
 
     def fail(why: str) -> None:

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import jinja2
 
@@ -114,6 +116,7 @@ def run_liggghts(
     expected_atoms: int | None = None,
     progress_every_s: float = 30.0,
     label: str = "",
+    describe: Callable[[dict, set], str] | None = None,
 ) -> RunResult:
     """Run ``deck`` with LIGGGHTS in the deck's own directory and check the run.
 
@@ -122,7 +125,9 @@ def run_liggghts(
     largest allowed fraction of the Hertz time (``ts[2]``: 1 / hertz_limit steps per collision at
     the fastest particle's speed); a ``ts[3]`` column of 0.5 or more always fails; ``expected_atoms``
     is checked against the last ``Atoms`` column. Every ``progress_every_s`` seconds the latest
-    thermo line goes to stderr, so a long run shows progress.
+    thermo line goes to stderr, so a long run shows progress: as ``describe(values, marker)`` words it
+    when given (``values`` the thermo columns by their printed names, ``markers`` the set of the
+    upper-case words that started a screen line so far, such as ``HEAP_FILLED``), else as the raw line.
     """
     deck = Path(deck).resolve()
     workdir = deck.parent
@@ -136,13 +141,24 @@ def run_liggghts(
             text=True, errors="replace", env=env,
         )
         try:
+            header, markers = [], set()
             for line in proc.stdout:
                 out.write(line)
                 words = line.split()
-                if words and words[0].isdigit() and len(words) > 2:
+                if words and words[0] == "Step":
+                    header = words
+                elif words and words[0].isdigit() and len(words) > 2:
                     last_line = line.strip()
+                elif words and re.fullmatch(r"[A-Z][A-Z_]+", words[0]):
+                    markers.add(words[0])
                 if progress_every_s and time.monotonic() - last_report > progress_every_s and last_line:
-                    print(f"[{label or deck.name} {time.monotonic() - start:.0f} s] {last_line}", file=sys.stderr)
+                    text = last_line
+                    if describe and header:
+                        try:
+                            text = describe(dict(zip(header, map(float, last_line.split()))), markers)
+                        except (ValueError, KeyError):
+                            pass   # a line that is not a thermo row of this header: print it raw
+                    print(f"[{label or deck.name} {time.monotonic() - start:.0f} s] {text}", file=sys.stderr, flush=True)
                     last_report = time.monotonic()
             code = proc.wait()
         except BaseException:

@@ -120,3 +120,20 @@ def test_a_killed_heap_leaves_no_result(tmp_path, small, root):
     # and a restart in the same directory runs it to completion
     done = heap.run_heap(tmp_path, context(0), rep["funnel"], 0.97)
     assert json.loads((tmp_path / "heap.json").read_text()) == done and (tmp_path / "final.vtk").exists()
+
+
+def test_a_running_heap_reports_its_stage_in_words(tmp_path, small, capfd):
+    rep, context = small
+    ctx = context(2)
+    heap.run_heap(tmp_path, ctx, rep["funnel"], rep["heap"]["min_insert_fraction"], progress_every_s=1e-6)
+    lines = [line for line in capfd.readouterr().err.splitlines() if "settling threshold" in line]
+    stages = [line.split("] ")[1].split(":")[0] for line in lines]
+    # the fill comes first, then the discharge, never back
+    assert stages[0] == "fill" and stages[-1] == "discharge"
+    assert stages == sorted(stages, key=["fill", "discharge"].index)
+    first, last = lines[0], lines[-1]
+    assert f"{ctx['n_particles']} in the funnel" in first
+    assert " 0 in the funnel" in last
+    # the run stops when the energy falls below the threshold: the last report is near or below it
+    ratio = float(last.split("kinetic energy ")[1].split(" x")[0])
+    assert ratio < 10
