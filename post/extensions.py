@@ -79,8 +79,9 @@ def span_of(sizes) -> float:
 def stretched(sizes, span: float) -> list[float]:
     """``sizes`` stretched linearly about their mean so that largest / smallest = ``span`` (mean kept).
 
-    Raises ValueError for span < 1, a list of one size (nothing to stretch), or a span that would
-    need a non-positive size.
+    Raises ValueError for span < 1 or a list of one size (nothing to stretch). The smallest size,
+    mean (a - b) / (a - span b) with a > 0 > b the largest's and smallest's offsets from the mean,
+    stays positive at any span.
     """
     sizes = [float(s) for s in sizes]
     mean = sum(sizes) / len(sizes)
@@ -92,10 +93,7 @@ def stretched(sizes, span: float) -> list[float]:
             return sizes
         raise ValueError("a size set of one size cannot be stretched to a span")
     k = mean * (span - 1.0) / (above - span * below)
-    out = [mean + k * (s - mean) for s in sizes]
-    if min(out) <= 0:
-        raise ValueError(f"a span of {span:g} needs a non-positive size")
-    return out
+    return [mean + k * (s - mean) for s in sizes]
 
 
 def _material_path(path: str) -> tuple[str, ...]:
