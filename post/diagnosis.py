@@ -95,7 +95,7 @@ from scipy.special import logsumexp
 from post.tables import TableError, load_table
 
 __all__ = [
-    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED",
+    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
     "Design", "design_points", "Surrogate", "fit_surrogate",
@@ -107,6 +107,9 @@ __all__ = [
 NO_DISCREPANCY = "no significant discrepancy"
 NOT_EXPLAINED = "not explained by any candidate"
 NOT_SEPARATED = "candidates not separated"
+#: The baseline's discrepancy is not significant at the larger heaps of the size check: a finite-size
+#: artefact of the diagnosis scale, not missing physics (post.diagnosis_study).
+SIZE_ARTEFACT = "discrepancy not significant at the larger heaps (finite heap size)"
 NAMED = "decisive evidence and better held-out predictions"
 
 #: Grid of the profile and of the evidence integral: 0.05 % of the range per step.

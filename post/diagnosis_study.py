@@ -38,6 +38,7 @@ setting has nothing to hold out: its gain is NaN and no cause can be named.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import math
@@ -434,6 +435,32 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     base = diagnosis.residuals(y, u, [values(base_samples, s, m.observable) for s, m in zip(settings_of, ms)],
                                flag_z=thresholds.flag_z)
 
+    # 1b. finite heap size: the baseline's heap measurements again with the size check's heaps
+    size_check = None
+    heap_settings = [s for s in settings if s.kind == "heap"]
+    n_large = dscale.get("size_check_particles")
+    if n_large and heap_settings:
+        large_tables = {**tables, "scale": {**tables["scale"], "diagnosis": {**dscale, "particles": n_large}}}
+        large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
+        samples_large = [values(large, s, m.observable) if s.kind == "heap" else values(base_samples, s, m.observable)
+                         for s, m in zip(settings_of, ms)]
+        base_large = diagnosis.residuals(y, u, samples_large, flag_z=thresholds.flag_z)
+        rows = []
+        for i, (s, m) in enumerate(zip(settings_of, ms)):
+            if s.kind != "heap":
+                continue
+            a, b = values(base_samples, s, m.observable), values(large, s, m.observable)
+            diff = float(b.mean() - a.mean())
+            se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+            rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
+                         "simulated": float(a.mean()), "simulated_large": float(b.mean()), "shift": diff,
+                         "shift_se": se, "shift_significant": bool(abs(diff) > 2.0 * se),
+                         "z": float(base.z[i]), "z_large": float(base_large.z[i])})
+        size_check = {"particles": dscale["particles"], "particles_large": n_large, "measurements": rows,
+                      "chi2_large": base_large.chi2, "p_value_large": base_large.p_value,
+                      "artefact": bool(base.p_value < thresholds.discrepancy_p
+                                       and base_large.p_value >= thresholds.discrepancy_p)}
+
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate = [], {}
     for name, ext in exts.items():
@@ -452,6 +479,9 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur}
     decision = diagnosis.name_cause(base, results, thresholds)
+    if size_check and size_check["artefact"]:
+        # the candidates were fitted at the diagnosis scale; what they explain is its finite size
+        decision = dataclasses.replace(decision, named_cause=None, reason=diagnosis.SIZE_ARTEFACT)
     by_name = {r.name: r for r in results}
 
     # 4-5. the named (else leading) candidate's residuals and gain
@@ -520,6 +550,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"])}
                      for r in results},
         "candidates_tried": list(exts),
+        "size_check": size_check,
         "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
         "next_measurement": next_m,
         "n_dem_runs": campaign.new_runs,
@@ -614,6 +645,18 @@ def report(d: dict) -> str:
     for r in b["measurements"]:
         lines.append(f"| {r['index']} | {r['observable']} | {_cond(r['conditions'])} | {r['measured']:.5g} +- "
                      f"{r['uncertainty']:.2g} | {r['simulated']:.5g} ({r['simulated_sd']:.2g}) | {r['z']:+.2f} |")
+    sc = d.get("size_check")
+    if sc:
+        lines += ["", f"Finite heap size: the baseline's heaps again at {sc['particles_large']} particles "
+                      f"(diagnosis scale {sc['particles']}): chi2 {sc['chi2_large']:.2f}, p = {sc['p_value_large']:.3g}"
+                      + (" (the discrepancy is a finite-size artefact)." if sc["artefact"] else "."), "",
+                  "| # | observable | simulated | at the larger size | shift (se) | z | z larger |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in sc["measurements"]:
+            lines.append(f"| {r['index']} | {r['observable']} | {r['simulated']:.5g} | {r['simulated_large']:.5g} | "
+                         f"{r['shift']:+.3g} ({r['shift_se']:.2g}) | {r['z']:+.2f} | {r['z_large']:+.2f} |")
+    elif d.get("size_check") is None:
+        lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
               "| candidate | fitted value | 95 % interval | log10 BF | held-out gain |", "|---|---|---|---|---|"]
     for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):

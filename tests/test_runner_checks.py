@@ -131,8 +131,9 @@ def test_a_running_heap_reports_its_stage_in_words(tmp_path, small, capfd):
     # the fill comes first, then the discharge, never back
     assert stages[0] == "fill" and stages[-1] == "discharge"
     assert stages == sorted(stages, key=["fill", "discharge"].index)
-    first, last = lines[0], lines[-1]
-    assert f"{ctx['n_particles']} in the funnel" in first
+    # before the insertion the row counts nothing; once inserted, every particle is in the funnel
+    first, last = next(line for line in lines if " 0 particles" not in line), lines[-1]
+    assert f"{ctx['n_particles']} particles, {ctx['n_particles']} in the funnel" in first
     assert " 0 in the funnel" in last
     # the run stops when the energy falls below the threshold: the last report is near or below it
     ratio = float(last.split("kinetic energy ")[1].split(" x")[0])

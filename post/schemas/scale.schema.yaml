@@ -65,3 +65,7 @@ properties:
       design_points: {type: integer, minimum: 4, description: "points spaced over each candidate's range, the baseline added unless it is one of them (a quadratic surrogate and its lack-of-fit test need 4)"}
       replicates: {type: integer, minimum: 2, description: simulations averaged into one synthetic measured value (the laboratory's repetitions)}
       heap_proposals: {type: boolean, description: simulate decks/diagnosis.yaml's proposed rubber fractions for next_measurement (heaps; drops always)}
+      size_check_particles:
+        type: [integer, "null"]
+        minimum: 10
+        description: the baseline's heaps again at this particle count (null - no check); a discrepancy gone there is a finite-size artefact, not a cause
