@@ -1,0 +1,55 @@
+"""The diagnosis's held-out design: leave-one-condition-out predictions (post.diagnosis_study).
+
+Planted problems on a known linear response plus Gaussian seed noise, no simulation: the held-out
+prediction of a condition must come from a fit that never saw it.
+"""
+
+import numpy as np
+import pytest
+
+from post import diagnosis
+from post.diagnosis_study import _cross_validated
+
+DESIGN = diagnosis.design_points(0.0, 3.0, 4, include=0.0)
+
+
+def surrogates(slopes, rng, sd=0.01, seeds=3):
+    """One quadratic surrogate per measurement of the response slope * x, from noisy seeds."""
+    return [diagnosis.fit_surrogate(DESIGN.points, [a * x + sd * rng.standard_normal(seeds) for x in DESIGN.points])
+            for a in slopes]
+
+
+def test_each_condition_is_predicted_by_a_fit_that_never_saw_it():
+    rng = np.random.default_rng(4)
+    sur = surrogates([1.0, 1.0, 1.0], rng)
+    u = np.full(3, 0.05)
+    consistent = np.array([1.5, 1.5, 1.5])
+    held = _cross_validated(sur, consistent, u, ["a", "b", "c"], DESIGN, 0.95)
+    assert held.rmse_fitted < 1.5 < held.rmse_baseline     # the baseline x = 0 is 30 noise units off
+    assert held.gain > 10
+    # condition c alone says x = 3: the others' fit (x = 1.5) predicts it badly; an in-sample fit
+    # would have absorbed part of it
+    outlier = np.array([1.5, 1.5, 3.0])
+    held = _cross_validated(sur, outlier, u, ["a", "b", "c"], DESIGN, 0.95)
+    assert abs(held.z_fitted[2]) > 20
+    in_sample = diagnosis.fit_parameter(sur, outlier, u, np.ones(3, bool), DESIGN, confidence=0.95)
+    mean, sd = diagnosis.predictive(sur, in_sample)
+    assert abs(held.z_fitted[2]) > 1.3 * abs((mean[2] - 3.0) / np.hypot(0.05, sd[2]))   # 24 against 17
+
+
+def test_measurements_of_one_condition_are_held_out_together():
+    rng = np.random.default_rng(5)
+    # two measurements at condition "a" respond, the one at "b" does not: holding out "a" leaves only
+    # "b", which cannot fix x, so both of "a" are predicted from the prior (uniform on [0, 3]: mean
+    # 1.5, sd 3 / sqrt(12)); held out one at a time, the other "a" would pin x = 2.8 and z = 0
+    sur = surrogates([1.0, 1.0, 0.0], rng)
+    u = np.full(3, 0.05)
+    held = _cross_validated(sur, np.array([2.8, 2.8, 0.0]), u, ["a", "a", "b"], DESIGN, 0.95)
+    expected = (1.5 - 2.8) / np.hypot(0.05, 3 / np.sqrt(12))
+    assert held.z_fitted[:2] == pytest.approx([expected, expected], abs=0.05)
+
+
+def test_a_single_condition_has_nothing_to_hold_out():
+    rng = np.random.default_rng(6)
+    sur = surrogates([1.0, 1.0], rng)
+    assert _cross_validated(sur, np.array([1.5, 1.5]), np.full(2, 0.05), ["a", "a"], DESIGN, 0.95) is None
