@@ -540,7 +540,9 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                   "sign": d.sign} for d in base.flagged]},
         "extended": ({"candidate": leading, **fitted_residuals(leading)} if leading else None),
         "gain": ({"candidate": leading, "heldout_rmse_before": _num(gain_src.rmse_baseline),
-                  "heldout_rmse_after": _num(gain_src.rmse_fitted), "ratio": _num(gain_src.gain)}
+                  "heldout_rmse_after": _num(gain_src.rmse_fitted), "ratio": _num(gain_src.gain),
+                  "heldout_z_before": [_num(v) for v in gain_src.z_baseline],
+                  "heldout_z_after": [_num(v) for v in gain_src.z_fitted]}
                  if gain_src else None),
         "evidence": {r.name: {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
                               "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
@@ -562,6 +564,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     if figures:
         plot_residuals(out, outdir / "residuals.png")
         plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+        plot_heldout(out, outdir / "heldout.png")
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
     return out
@@ -632,6 +635,12 @@ def _cond(c: dict) -> str:
     return ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}" for k, v in c.items())
 
 
+def _short(row: dict) -> str:
+    """A measurement's axis label: observable and condition values, e.g. ``rebound_height sand 340``."""
+    return " ".join([row["observable"]] + [f"{v:g}" if isinstance(v, (int, float)) else str(v)
+                                            for v in row["conditions"].values()])
+
+
 def report(d: dict) -> str:
     """The diagnosis as Markdown: what the baseline gets wrong, the candidates, the decision."""
     lines = [f"# Diagnosis of `{d['dataset']}` ({d['scale']} scale)", "", f"Source: {d['source']}", "",
@@ -687,7 +696,7 @@ def plot_residuals(d: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     rows = d["baseline"]["measurements"]
-    names = [f"{r['observable']}\n{_cond(r['conditions'])}" for r in rows]
+    names = [_short(r) for r in rows]
     x = np.arange(len(rows))
     fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(rows)), 4.0))
     ax.bar(x - 0.2, [r["z"] for r in rows], 0.4, label=f"baseline (chi2 {d['baseline']['chi2']:.1f})")
@@ -697,10 +706,40 @@ def plot_residuals(d: dict, path: Path) -> None:
     for level in (-2, 2):
         ax.axhline(level, color="0.6", lw=0.8, ls="--")
     ax.axhline(0, color="k", lw=0.8)
-    ax.set_xticks(x, names, fontsize=7)
+    ax.set_xticks(x, names, fontsize=7, rotation=30, ha="right")
     ax.set_ylabel("(simulated - measured) / combined sd")
-    ax.set_title(f"{d['dataset']}: named cause {d['named_cause'] or 'none'} ({d['reason']})", fontsize=9)
+    ax.set_title(f"{d['dataset']}: named cause {d['named_cause'] or 'none'}\n({d['reason']})", fontsize=9)
     ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_heldout(d: dict, path: Path) -> None:
+    """Held-out predictions: each measurement's standardised residual when its condition was left out
+    of the fit, for the baseline and the named (else leading) candidate."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = d["baseline"]["measurements"]
+    names = [_short(r) for r in rows]
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.1 * len(rows)), 4.0))
+    g = d["gain"]
+    if g and g["heldout_z_before"] and all(v is not None for v in g["heldout_z_before"]):
+        ax.bar(x - 0.2, g["heldout_z_before"], 0.4, label=f"baseline (rms {g['heldout_rmse_before']:.2f})")
+        ax.bar(x + 0.2, [v if v is not None else np.nan for v in g["heldout_z_after"]], 0.4,
+               label=f"{g['candidate']}, fitted without the condition (rms {g['heldout_rmse_after']:.2f})")
+        ax.set_title(f"{d['dataset']}: held-out predictions, gain {g['ratio']:.2f}", fontsize=9)
+        ax.legend(fontsize=8)
+    else:
+        ax.set_title(f"{d['dataset']}: nothing to hold out (a single condition)", fontsize=9)
+    for level in (-2, 2):
+        ax.axhline(level, color="0.6", lw=0.8, ls="--")
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(x, names, fontsize=7, rotation=30, ha="right")
+    ax.set_ylabel("(predicted - measured) / combined sd")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -46,6 +46,8 @@ rule diagnosis:
                          category="Diagnosis"),
         candidates=report(f"{OUT}/diagnosis/{{dataset}}/candidates.png", caption="captions/diagnosis_candidates.rst",
                           category="Diagnosis"),
+        heldout=report(f"{OUT}/diagnosis/{{dataset}}/heldout.png", caption="captions/diagnosis_heldout.rst",
+                       category="Diagnosis"),
     input:
         measured=str(MEASURED.path),
         restitution=restitution_for(PARTICLE_MATERIALS),

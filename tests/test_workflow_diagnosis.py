@@ -67,7 +67,7 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
         assert key in d
     assert set(d["evidence"]) == {"size_ratio", "polydispersity", "rubber_density", "cross_friction", "cohesion",
                                   "pp_restitution", "speed_dependent_restitution"}
-    for name in ("report.md", "residuals.png", "candidates.png"):
+    for name in ("report.md", "residuals.png", "candidates.png", "heldout.png"):
         assert (out / name).stat().st_size > 500
     assert "speed_dependent_restitution" in (out / "report.md").read_text()
 
