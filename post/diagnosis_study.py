@@ -405,7 +405,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     a large scale; the report names the candidates that were tried."""
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
-    if candidates:
+    if candidates is not None:   # a subset; an empty one diagnoses the baseline (and size check) alone
         unknown = [c for c in candidates if c not in exts]
         if unknown:
             raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml "
@@ -563,7 +563,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     outdir.mkdir(parents=True, exist_ok=True)
     if figures:
         plot_residuals(out, outdir / "residuals.png")
-        plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+        if results:
+            plot_candidates(results, per_candidate, base, outdir / "candidates.png")
         plot_heldout(out, outdir / "heldout.png")
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
@@ -752,6 +753,8 @@ def plot_candidates(results, per_candidate, base, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     n = len(results)
+    if n == 0:
+        return
     cols = min(4, n)
     rows = int(math.ceil(n / cols))
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
@@ -801,7 +804,8 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--out", required=True, help="output directory")
         else:
             p.add_argument("--measured", required=True)
-            p.add_argument("--candidates", nargs="*", default=None, help="a subset of decks/extensions.yaml")
+            p.add_argument("--candidates", nargs="*", default=None,
+                           help="a subset of decks/extensions.yaml (default all; none given: the baseline alone)")
             p.add_argument("--out", required=True, help="output directory")
     args = parser.parse_args(argv)
     root = Path(args.root)

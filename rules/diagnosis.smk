@@ -57,7 +57,7 @@ rule diagnosis:
         tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
         scale=DIAGNOSIS_SCALE,
         workers=max(1, 2 // DIAGNOSIS_SCALE["ranks"]),
-        candidates=" ".join(CANDIDATES),
+        candidates=("--candidates " + " ".join(CANDIDATES)) if CANDIDATES else "",
     threads: 2
     wildcard_constraints:
         dataset=MEASURED.dataset,
@@ -68,7 +68,7 @@ rule diagnosis:
     shell:
         "{PYTHON} -m post.diagnosis_study diagnose --root {BASEDIR} --scale {SCALE} --measured {input.measured}"
         " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers {params.workers}"
-        " --candidates {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
+        " {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
 
 
 # Defined only with a truth file: a synthetic dataset diagnosed later is then an input file like any
