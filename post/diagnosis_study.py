@@ -54,6 +54,7 @@ from scipy import stats
 
 from post import config, diagnosis, extensions, heap, measured, repose, restitution, segregation
 from post.io import write_json
+from post.liggghts import LiggghtsError
 from post.repose_study import restitution_of
 
 __all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize",
@@ -827,7 +828,7 @@ def main(argv: list[str] | None = None) -> int:
             d = diagnose(root, args.scale, Path(args.measured), args.restitution, Path(args.runs), Path(args.out),
                          args.workers, candidates=args.candidates)
             print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
-    except (config.TableError, DegenerateRun) as err:
+    except (config.TableError, DegenerateRun, LiggghtsError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     return 0
