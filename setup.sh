@@ -5,10 +5,12 @@
 #   bash setup.sh workflow [snakemake args...]   install, then reproduce every study (snakemake --cores 2)
 #   bash setup.sh tests    [pytest args...]      install, then run the test suite
 #   bash setup.sh install                        install only
+#   bash setup.sh cluster  [pytest args...]      also SLURM and its Snakemake plugin, then the SLURM tests
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")"
 
 APT_PACKAGES=(liggghts openmpi-bin coreutils python3-venv libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0)
+[ "${1:-}" = cluster ] && APT_PACKAGES+=(slurm-wlm munge)
 
 install_system() {
     local missing=()
@@ -43,6 +45,10 @@ install_python() {
 
 install_system
 install_python
+if [ "${1:-}" = cluster ]; then
+    .venv/bin/python -c "import snakemake_executor_plugin_slurm" 2>/dev/null \
+        || .venv/bin/python -m pip install -q -e ".[test,cluster]"
+fi
 export PATH="$PWD/.venv/bin:$PATH"
 export VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow
 
@@ -51,6 +57,7 @@ command="${1:-install}"
 case "$command" in
     workflow) exec snakemake --cores 2 "$@" ;;
     tests) exec python -m pytest "$@" ;;
+    cluster) exec python -m pytest -m slurm "$@" ;;
     install) echo "setup: done (.venv/bin/snakemake --cores 2 runs the workflow)" ;;
-    *) echo "usage: bash setup.sh workflow|tests|install [args...]" >&2; exit 2 ;;
+    *) echo "usage: bash setup.sh workflow|tests|cluster|install [args...]" >&2; exit 2 ;;
 esac

@@ -56,7 +56,7 @@ rule diagnosis:
         # what the diagnosis depends on beyond its inputs: editing a table reruns it (runs stay cached)
         tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
         scale=DIAGNOSIS_SCALE,
-        workers=max(1, 2 // DIAGNOSIS_SCALE["ranks"]),
+        ranks=DIAGNOSIS_SCALE["ranks"],
         candidates=("--candidates " + " ".join(CANDIDATES)) if CANDIDATES else "",
     threads: 2
     wildcard_constraints:
@@ -67,7 +67,7 @@ rule diagnosis:
         f"{OUT}/benchmarks/diagnosis/{{dataset}}.tsv"
     shell:
         "{PYTHON} -m post.diagnosis_study diagnose --root {BASEDIR} --scale {SCALE} --measured {input.measured}"
-        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers {params.workers}"
+        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers $(( {threads} / {params.ranks} > 0 ? {threads} / {params.ranks} : 1 ))"
         " {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
 
 
@@ -86,11 +86,11 @@ if TRUTH:
     params:
         tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
         scale=DIAGNOSIS_SCALE,
-        workers=max(1, 2 // DIAGNOSIS_SCALE["ranks"]),
+        ranks=DIAGNOSIS_SCALE["ranks"],
     threads: 2
     log:
         f"{OUT}/logs/synthetic/{TRUTH.dataset}.log",
     shell:
         "{PYTHON} -m post.diagnosis_study synthesize --root {BASEDIR} --scale {SCALE} --truth {input.truth}"
-        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers {params.workers}"
+        " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers $(( {threads} / {params.ranks} > 0 ? {threads} / {params.ranks} : 1 ))"
         " --out {output} > {log} 2>&1"
