@@ -9,7 +9,8 @@
 set -euo pipefail
 cd "$(dirname "$(readlink -f "$0")")"
 
-APT_PACKAGES=(liggghts openmpi-bin coreutils python3-venv libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0)
+# chromium: the tests open the HTML report in a headless browser
+APT_PACKAGES=(liggghts openmpi-bin coreutils python3-venv libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 chromium)
 [ "${1:-}" = cluster ] && APT_PACKAGES+=(slurm-wlm munge)
 
 install_system() {

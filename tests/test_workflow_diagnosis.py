@@ -10,9 +10,11 @@ Heaps at the smoke scale have no slope, so these datasets hold drop-test measure
 """
 
 import json
+import shutil
 import subprocess
 import sys
 
+import cv2
 import pytest
 import yaml
 
@@ -70,6 +72,44 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
     for name in ("report.md", "residuals.png", "candidates.png", "heldout.png"):
         assert (out / name).stat().st_size > 500
     assert "speed_dependent_restitution" in (out / "report.md").read_text()
+
+
+@pytest.fixture(scope="module")
+def report_html(diagnosed, tmp_path_factory):
+    work, (_, _, measured), _ = diagnosed
+    report = tmp_path_factory.mktemp("report") / "report.html"
+    proc = snakemake(work, "--report", str(report), "diagnose", "--config", "scale=smoke", f"measured={measured}")
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    return work, report
+
+
+def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html):
+    work, report = report_html
+    html = report.read_text(errors="replace")
+    for figure in ("residuals.png", "candidates.png", "heldout.png"):
+        assert figure in html
+    for caption in ("captions/diagnosis_residuals.rst", "captions/diagnosis_candidates.rst",
+                    "captions/diagnosis_heldout.rst"):
+        first_words = " ".join((work / "rules" / caption).read_text().split()[:2])
+        assert first_words in html, caption
+
+
+def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
+    _, report = report_html
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("chromium not installed (bash setup.sh install adds it)")
+    shot = tmp_path / "report.png"
+    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
+                    "--virtual-time-budget=10000", f"--screenshot={shot}", report.as_uri()],
+                   capture_output=True, timeout=180)
+    gray = cv2.cvtColor(cv2.imread(str(shot)), cv2.COLOR_BGR2GRAY)
+    assert gray.shape == (1000, 1400)
+    # rendered, the report draws its dark navigation bar on the left of a light page and its workflow
+    # graph on it (measured: mean grey 93 in the bar, 255 beside it; the graph's rule names and nodes
+    # are the page's only dark pixels beside the bar)
+    assert gray[100:800, :250].mean() < 140 and gray[100:800, 400:].mean() > 200
+    assert (gray[100:800, 280:] < 128).sum() > 100
 
 
 def test_nothing_planted_names_nothing(diagnosed):
