@@ -70,6 +70,10 @@ HEAP_OBSERVABLES = {
 }
 
 
+#: The reason of a discrepant baseline diagnosed against no candidate (``--candidates`` with none).
+NO_CANDIDATE_TRIED = "discrepancy; no candidate tried"
+
+
 class DegenerateRun(ValueError):
     """A simulated heap gives no number for an observable (no slope, no core): refused, never averaged."""
 
@@ -480,6 +484,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur}
     decision = diagnosis.name_cause(base, results, thresholds)
+    if not results and decision.reason == diagnosis.NOT_EXPLAINED:
+        decision = dataclasses.replace(decision, reason=NO_CANDIDATE_TRIED)
     if size_check and size_check["artefact"]:
         # the candidates were fitted at the diagnosis scale; what they explain is its finite size
         decision = dataclasses.replace(decision, named_cause=None, reason=diagnosis.SIZE_ARTEFACT)
