@@ -6,7 +6,8 @@ held-out gain of at least 2; a dataset planted with nothing must name no cause. 
 magnitude is the smallest of the measured power table (README, "Measured-data diagnosis", from
 ``python -m post.diagnosis_study power``) at which every one of its 10 datasets met all three
 conditions (named, truth inside the interval, gain >= 2): 0.12 (at 0.08: 7 of 10).
-Heaps at the smoke scale have no slope, so these datasets hold drop-test measurements only.
+Drops cost seconds, heaps at least half a minute each (README: a heap candidate's power table waits
+for cheaper heaps), so these datasets hold drop-test measurements only.
 """
 
 import json
