@@ -106,10 +106,11 @@ def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
                    capture_output=True, timeout=180)
     gray = cv2.cvtColor(cv2.imread(str(shot)), cv2.COLOR_BGR2GRAY)
     assert gray.shape == (1000, 1400)
-    # rendered, the report draws its dark navigation bar on the left of a light page and its workflow
-    # graph on it (measured: mean grey 93 in the bar, 255 beside it; the graph's rule names and nodes
-    # are the page's only dark pixels beside the bar)
-    assert gray[100:800, :250].mean() < 140 and gray[100:800, 400:].mean() > 200
+    # rendered, the report draws its navigation bar on the left, darker than the page (its shade
+    # fades in: mean grey 93 to 180 in screenshots, 255 on the page), and its workflow graph, whose
+    # rule names and nodes are the only dark pixels beside the bar (551 measured)
+    bar, page = gray[100:800, :250].mean(), gray[100:800, 400:].mean()
+    assert page > 200 and bar < page - 50
     assert (gray[100:800, 280:] < 128).sum() > 100
 
 
