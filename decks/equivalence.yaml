@@ -41,7 +41,7 @@ sweeps:
   case: mixture
   rayleigh_fraction: [0.2, 0.25, 0.3, 0.4]           # of the Rayleigh time, at the reference modulus
   youngs_modulus_cap: [3.0e6, 1.0e6, 3.0e5, 1.0e5]   # Pa, at the reference time-step fraction
-  observables: [angle_slicing_deg, base_radius_mm, sand_fraction_inner, sand_fraction_outer]
+  observables: [angle_slicing_deg, angle_lab_deg, base_radius_mm, sand_fraction_inner, sand_fraction_outer]
 
 # Unlike-pair rules: the paper gives no rule for the sand-rubber pair; decks/materials.yaml's
 # pair_rules are a choice (restitution min, frictions mean). Each rule here replaces them for

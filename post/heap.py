@@ -205,6 +205,7 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
         "n_rolled_off": inserted - on_base,
         "t_plate_removed_s": t_open, "t_settled_s": t_settled, "timestep_s": context["timestep"],
         "steps": int(run.last("Step")), "wall_time_s": run.wall_time_s, "ranks": context["ranks"],
+        "launcher": run.launcher,
         "youngs_modulus": context["youngs_modulus"],
         "max_rayleigh_fraction": max(v for b in run.thermo for v in b.get("ts[1]", [0.0])),
         "max_hertz_fraction": max(v for b in run.thermo for v in b.get("ts[2]", [0.0])),

@@ -20,7 +20,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Mapping
 
 import jinja2
 
@@ -42,6 +42,7 @@ class RunResult:
     log: Path
     wall_time_s: float
     thermo: list[dict[str, list[float]]] = field(default_factory=list)
+    launcher: str = "none"   # how the ranks were started: none (one rank), mpirun or srun
 
     def last(self, column: str) -> float:
         """The last value of a thermo column."""
@@ -88,16 +89,28 @@ def parse_thermo(text: str) -> list[dict[str, list[float]]]:
     return blocks
 
 
+def mpi_launcher(ranks: int, environ: Mapping[str, str] | None = None) -> list[str]:
+    """The command prefix that starts ``ranks`` MPI processes: none for one rank; ``srun`` inside a
+    SLURM job that holds at least ``ranks`` tasks (the job's own allocation, the cluster's MPI
+    wiring; ``DEM_SRUN_MPI`` sets ``--mpi`` where the site's default does not fit Open MPI);
+    ``mpirun`` everywhere else."""
+    environ = os.environ if environ is None else environ
+    if ranks <= 1:
+        return []
+    if environ.get("SLURM_JOB_ID") and shutil.which("srun") and int(environ.get("SLURM_NTASKS", "1")) >= ranks:
+        srun = ["srun", f"--ntasks={ranks}", "--cpus-per-task=1", "--kill-on-bad-exit=1"]
+        return srun + ([f"--mpi={environ['DEM_SRUN_MPI']}"] if environ.get("DEM_SRUN_MPI") else [])
+    mpirun = ["mpirun", "-np", str(ranks)]
+    if os.geteuid() == 0:
+        mpirun.append("--allow-run-as-root")
+    return mpirun
+
+
 def _command(deck: Path, log: Path, ranks: int) -> list[str]:
     binary = shutil.which("liggghts")
     if binary is None:
         raise LiggghtsError("liggghts not found on PATH (apt-get install liggghts)")
-    cmd = [binary, "-in", deck.name, "-log", log.name, "-nocite"]
-    if ranks > 1:
-        mpirun = ["mpirun", "-np", str(ranks)]
-        if os.geteuid() == 0:
-            mpirun.append("--allow-run-as-root")
-        cmd = mpirun + cmd
+    cmd = mpi_launcher(ranks) + [binary, "-in", deck.name, "-log", log.name, "-nocite"]
     return ["stdbuf", "-o0", "-e0"] + cmd if shutil.which("stdbuf") else cmd
 
 
@@ -181,7 +194,7 @@ def run_liggghts(
         for column, values in block.items():
             if any(math.isnan(v) or math.isinf(v) for v in values):
                 fail(f"NaN or inf in thermo column {column!r}")
-    result = RunResult(workdir, screen, log, wall, thermo)
+    result = RunResult(workdir, screen, log, wall, thermo, (mpi_launcher(ranks) or ["none"])[0])
     if rayleigh_limit is not None:
         fractions = [v for block in thermo for v in block.get("ts[1]", [])]
         if fractions and max(fractions) > rayleigh_limit:

@@ -54,6 +54,8 @@ rule equivalence_heap:
         analysis={k: SEGREGATION[k] for k in ("sand_material", "cut_fraction")},
         scale=HEAP_SCALE,
     threads: REPOSE_SCALE["ranks"]
+    resources:
+        **mpi_resources(REPOSE_SCALE["ranks"]),
     log:
         f"{OUT}/logs/equivalence/{{variant}}/{{case}}/seed{{seed}}.log",
     benchmark:

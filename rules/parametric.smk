@@ -44,6 +44,8 @@ rule parametric_heap:
     wildcard_constraints:
         key="|".join(PARAMETRIC_KEYS),
     threads: PARAMETRIC_SCALE["ranks"]
+    resources:
+        **mpi_resources(PARAMETRIC_SCALE["ranks"]),
     log:
         f"{OUT}/logs/parametric/{{key}}/seed{{seed}}.log",
     benchmark:

@@ -56,6 +56,8 @@ rule repose_calibrate:
         scale=REPOSE_SCALE,
     # one evaluation's seeds run side by side: 1-rank heaps two at a time
     threads: max(2, REPOSE_SCALE["ranks"])
+    resources:
+        **mpi_resources(REPOSE_SCALE["ranks"]),
     log:
         f"{OUT}/logs/repose/calibration/{{case}}.log",
     benchmark:
@@ -81,6 +83,8 @@ rule repose_heap:
         materials=study_params("materials"),
         scale=HEAP_SCALE,
     threads: REPOSE_SCALE["ranks"]
+    resources:
+        **mpi_resources(REPOSE_SCALE["ranks"]),
     log:
         f"{OUT}/logs/repose/{{case}}/seed{{seed}}.log",
     benchmark:
@@ -127,6 +131,8 @@ rule repose_size_study:
         materials=study_params("materials"),
         scale=REPOSE_SCALE,
     threads: REPOSE_SCALE["ranks"]
+    resources:
+        **mpi_resources(REPOSE_SCALE["ranks"]),
     log:
         f"{OUT}/logs/repose/size_study.log",
     benchmark:

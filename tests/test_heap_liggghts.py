@@ -102,7 +102,9 @@ def test_too_few_steps_per_collision_fails(tmp_path, tables_):
 def test_skin_crossed_in_one_step_fails(tmp_path, tables_):
     rep, mats = tables_
     case = next(c for c in rep["cases"] if c["id"] == "sand")
-    context = heap.heap_context(case, rep["heap"], rep["funnel"], mats, RESTITUTION, 300, seed=1)
+    # the fill's first 0.05 s suffice (free fall): the check reads every thermo line of the run
+    short = dict(rep["heap"], fill=dict(rep["heap"]["fill"], max_time=0.05))
+    context = heap.heap_context(case, short, rep["funnel"], mats, RESTITUTION, 300, seed=1)
     context["skin"] = 1.0e-6  # m: a falling particle crosses it in one step
     with pytest.raises(liggghts.LiggghtsError, match="neighbour skin"):
         heap.run_heap(tmp_path, context, rep["funnel"], 0.97)

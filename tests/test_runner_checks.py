@@ -138,3 +138,21 @@ def test_a_running_heap_reports_its_stage_in_words(tmp_path, small, capfd):
     # the run stops when the energy falls below the threshold: the last report is near or below it
     ratio = float(last.split("kinetic energy ")[1].split(" x")[0])
     assert ratio < 10
+
+
+@pytest.mark.parametrize("environ, expected", [
+    ({}, "mpirun"),                                                     # a workstation
+    ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2"}, "srun"),               # an MPI job of 2 tasks
+    ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "1"}, "mpirun"),             # a 1-task job: its CPUs, mpirun's ranks
+    ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2", "DEM_SRUN_MPI": "pmix"}, "srun"),
+])
+def test_the_launcher_is_srun_only_inside_a_slurm_job_with_the_tasks(monkeypatch, environ, expected):
+    # whether srun is installed is the machine's; the choice is the runner's (tests/test_slurm.py runs it for real)
+    monkeypatch.setattr(liggghts.shutil, "which", lambda name: f"/usr/bin/{name}")
+    command = liggghts.mpi_launcher(2, environ)
+    assert command[0] == expected
+    if expected == "srun":
+        assert "--ntasks=2" in command and ("--mpi=pmix" in command) == ("DEM_SRUN_MPI" in environ)
+    else:
+        assert command[1:3] == ["-np", "2"]
+    assert liggghts.mpi_launcher(1, environ) == []                       # one rank: no launcher

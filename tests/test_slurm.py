@@ -11,7 +11,9 @@ disabled", so the jobs are read from the job-completion records (``JobCompType=j
 """
 
 import importlib.util
+import json
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -29,6 +31,8 @@ pytestmark = [pytest.mark.slurm, pytest.mark.workflow, pytest.mark.liggghts]
 DAEMONS = ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "sacct", "sinfo", "scontrol")
 TARGETS = ["results/smoke/restitution/calibration/sand-calibrated.csv",
            "results/smoke/restitution/calibration/rubber-calibrated.csv"]
+#: A smoke heap on the smoke scale's 2 MPI ranks (rubber: no calibration heaps before it, about 10 s).
+HEAP = "results/smoke/repose/heaps/rubber/seed0.json"
 
 
 def _conf(root: Path) -> str:
@@ -56,7 +60,7 @@ JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/filetxt
 JobCompLoc={root}/jobcomp.txt
-MpiDefault=none
+MpiDefault=pmix
 NodeName={host} CPUs={os.cpu_count()} RealMemory={mem_mb} State=UNKNOWN
 PartitionName=main Nodes={host} Default=YES MaxTime=INFINITE State=UP
 """
@@ -121,12 +125,13 @@ def submitted(slurm, tmp_path_factory):
     env, root = slurm
     work = copy_project(tmp_path_factory.mktemp("cluster"))
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--profile", "profiles/slurm", *TARGETS, "--config", "scale=smoke",
-         "--slurm-no-account", "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "5"],
+        [sys.executable, "-m", "snakemake", "--profile", "profiles/slurm", *TARGETS, HEAP,
+         "--config", "scale=smoke", "--slurm-no-account", "--slurm-status-command", "squeue",
+         "--slurm-init-seconds-before-status-checks", "5"],
         cwd=work, env=env, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     local = copy_project(tmp_path_factory.mktemp("local"))
-    proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *TARGETS, "--config", "scale=smoke"],
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *TARGETS, HEAP, "--config", "scale=smoke"],
                           cwd=local, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return env, root, work, local
@@ -153,6 +158,20 @@ def test_outputs_are_those_of_a_local_run(submitted):
         assert cluster["e_input"].iloc[0] == pytest.approx(here["e_input"].iloc[0], rel=1e-9)
 
 
+def test_a_heap_job_is_an_mpi_job_whose_ranks_srun_starts(submitted):
+    env, root, work, local = submitted
+    cluster, here = json.loads((work / HEAP).read_text()), json.loads((local / HEAP).read_text())
+    # inside the SLURM job the runner starts the ranks with srun (the job's tasks), outside with mpirun
+    assert cluster["launcher"] == "srun" and here["launcher"] == "mpirun"
+    assert cluster["ranks"] == here["ranks"] == 2
+    screen = (work / cluster["workdir"] / "screen.txt").read_text()
+    assert "2 by 1 by 1 MPI processor grid" in screen or "1 by 2 by 1 MPI processor grid" in screen, screen[:2000]
+    assert cluster["n_inserted"] == here["n_inserted"]    # the same packing
+    # the job held two tasks: the completion record's processor count
+    counts = [int(n) for n in re.findall(r"ProcCnt=(\d+)", (root / "jobcomp.txt").read_text())]
+    assert counts and max(counts) >= 2, counts
+
+
 def test_the_profile_plans_heaps_with_their_resources(slurm, tmp_path):
     env, _ = slurm
     work = copy_project(tmp_path)
@@ -163,3 +182,5 @@ def test_the_profile_plans_heaps_with_their_resources(slurm, tmp_path):
     heap = proc.stdout.split("rule repose_heap:")[1].split("rule ")[0]
     # the smoke scale's 2 ranks as the job's threads (the plugin's cpus_per_task), and the profile's limits
     assert "threads: 2" in heap and "runtime=60" in heap and "mem_mb=2000" in heap
+    # an MPI job: 2 tasks of one CPU each, their ranks started by srun inside the job
+    assert "mpi=srun" in heap and "tasks=2" in heap and "cpus_per_task=1" in heap

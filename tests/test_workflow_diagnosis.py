@@ -136,6 +136,26 @@ def test_the_truth_reaches_the_diagnosis_only_through_the_measurements(diagnosed
     assert len(data["measurements"]) == 6     # 2 materials x 3 drop heights
 
 
+def test_the_measured_file_alone_gives_the_same_diagnosis(diagnosed, tmp_path):
+    # a fresh copy that holds no truth file and no synthetic output, only the measured file under
+    # another name and the simulation cache (keyed by deck content, so it holds no truth either):
+    # whatever the diagnosis knows of the truth must have come through the measurements
+    work, (planted, _, measured), _ = diagnosed
+    fresh = copy_project(tmp_path / "fresh")
+    shutil.copytree(work / "results" / "smoke" / "restitution", fresh / "results" / "smoke" / "restitution")
+    shutil.copytree(work / "results" / "smoke" / "diagnosis" / "runs", fresh / "results" / "smoke" / "diagnosis" / "runs")
+    alone = tmp_path / "elsewhere" / "lab-data.yaml"
+    alone.parent.mkdir()
+    alone.write_text(measured.read_text())
+    proc = snakemake(fresh, "diagnose", "--config", "scale=smoke", f"measured={alone}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    again = json.loads((fresh / "results" / "smoke" / "diagnosis" / planted["dataset"] / "diagnosis.json").read_text())
+    assert not (fresh / "truths").exists() and not (fresh / "results" / "smoke" / "synthetic").exists()
+    assert again["n_dem_runs"] == 0          # every simulation came from the copied cache
+    for key in ("named_cause", "reason", "parameter", "gain", "evidence"):
+        assert again[key] == planted[key], key
+
+
 BAD_MEASURED = {
     "unit": ({"unit": "deg"}, ["measurement 0", "field 'unit'"]),
     "uncertainty": ({"uncertainty": 0.0}, ["measurement 0", "field 'uncertainty'"]),

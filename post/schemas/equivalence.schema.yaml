@@ -63,5 +63,5 @@ properties:
       observables:
         type: array
         minItems: 1
-        items: {enum: [angle_slicing_deg, angle_conefit_deg, apex_height_mm, base_radius_mm, sand_fraction_inner,
+        items: {enum: [angle_slicing_deg, angle_conefit_deg, angle_lab_deg, apex_height_mm, base_radius_mm, sand_fraction_inner,
                        sand_fraction_outer, Cs_plan_view, Cs_volume]}
