@@ -15,8 +15,9 @@
 #   contact: a contact-model keyword switched on in the heap block when the value differs from
 #            the baseline (cohesion: sjkr), so that the baseline's decks stay the studies' decks
 #
-# baseline: checked against the tables (a materials or heap_span baseline must be the tables'
-# value; a model feature's is its identity), so that it is defined once and cannot drift.
+# baseline: `tables` takes a materials or heap_span baseline from the tables (defined once: it
+# follows an edit of decks/materials.yaml or decks/repose.yaml); a number written instead is
+# checked against them. A model feature's baseline is its identity, written as a number.
 # Ranges are choices, stated beside each; the design (post/diagnosis.py design_points) spaces the
 # scale's diagnosis.design_points over the range and adds the baseline.
 
@@ -30,22 +31,22 @@ candidates:
   polydispersity:
     # largest / smallest diameter of the size set, mean kept: 2.0 / 1.54 = 1.30 simulated, the
     # experiment's sieve 2.36 / 1.18 = 2.0
-    baseline: 1.2987012987012987
+    baseline: tables
     range: [1.1, 2.4]
     change: {heap_span: particle_diameters}
   rubber_density:
     # kg/m3; crumb rubber 1100-1300, with embedded steel or mineral filler up to about 2000
-    baseline: 1300.0
+    baseline: tables
     range: [1000.0, 2600.0]
     change: {materials: materials.rubber.density}
   cross_friction:
-    # sand-rubber sliding friction; the baseline is the pair rule's (mean of 0.31 and 0.6)
-    baseline: 0.455
+    # sand-rubber sliding friction; the baseline is the pair rule's (the mean of 0.31 and 0.6: 0.455)
+    baseline: tables
     range: [0.1, 0.9]
     change: {materials: "pairs[sand,rubber].sliding_friction"}
   cohesion:
     # J/m3, SJKR cohesion energy density of every particle contact (moisture, fines)
-    baseline: 0.0
+    baseline: tables
     range: [0.0, 2.0e4]
     change:
       materials: [materials.sand.cohesion_energy_density, materials.rubber.cohesion_energy_density]

@@ -28,7 +28,7 @@ from __future__ import annotations
 import copy
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import jsonschema
@@ -145,7 +145,9 @@ def _paths(change: dict) -> list[str]:
     return [paths] if isinstance(paths, str) else list(paths)
 
 
-def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict) -> None:
+def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict, from_tables: bool = False) -> Extension:
+    """``ext`` checked against ``tables``; with ``from_tables`` (``baseline: tables``) its baseline is
+    the tables' value. Raises `TableError` naming file, candidate and field."""
     where = f"{path}: case {ext.name!r}"
     cand = CANDIDATES.get(ext.name)
     if cand is None:
@@ -153,12 +155,6 @@ def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict) -> 
                          "is the one list of names)")
     if not ext.low < ext.high:
         raise TableError(f"{where}: field 'range': [{ext.low:g}, {ext.high:g}] is not increasing")
-    for end, x in (("range.0", ext.low), ("range.1", ext.high), ("baseline", ext.baseline)):
-        if x not in cand.range:
-            raise TableError(f"{where}: field {end!r}: {x:g} is outside {cand.range} ({cand.parameter})")
-    if not ext.low <= ext.baseline <= ext.high:
-        raise TableError(f"{where}: field 'baseline': {ext.baseline:g} is outside the range "
-                         f"[{ext.low:g}, {ext.high:g}]")
     kinds = [k for k in _CHANGE_KINDS if k in ext.change]
     if len(kinds) != 1:
         raise TableError(f"{where}: field 'change': exactly one of {', '.join(_CHANGE_KINDS)} is needed, "
@@ -171,6 +167,9 @@ def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict) -> 
         if feature not in MODEL_FEATURES:
             raise TableError(f"{where}: field 'change.model': unknown model feature {feature!r} "
                              f"(known: {', '.join(MODEL_FEATURES)})")
+        if from_tables:
+            raise TableError(f"{where}: field 'baseline': a model feature is in no table; its baseline is its "
+                             f"identity, {MODEL_FEATURES[feature]:g}: write the number")
         actual = MODEL_FEATURES[feature]
     elif kind == "heap_span":
         name = ext.change["heap_span"]
@@ -189,6 +188,15 @@ def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict) -> 
             raise TableError(f"{where}: field 'change.materials': the paths hold different values {values}: "
                              "one parameter cannot be the baseline of all")
         actual = values[0]
+    if from_tables:
+        ext = replace(ext, baseline=float(actual))
+    for end, x in (("range.0", ext.low), ("range.1", ext.high), ("baseline", ext.baseline)):
+        if x not in cand.range:
+            raise TableError(f"{where}: field {end!r}: {x:g} is outside {cand.range} ({cand.parameter})")
+    if not ext.low <= ext.baseline <= ext.high:
+        raise TableError(f"{where}: field 'baseline': {ext.baseline:g} is outside the range "
+                         f"[{ext.low:g}, {ext.high:g}]")
+    if kind == "materials":
         trial = apply(tables, ext, ext.high)["materials"]
         try:
             jsonschema.validate(trial, materials_schema)
@@ -197,7 +205,8 @@ def _check(path: Path, ext: Extension, tables: dict, materials_schema: dict) -> 
                              f"valid: {err.message}") from None
     if abs(actual - ext.baseline) > 1e-9 * max(1.0, abs(actual)):
         raise TableError(f"{where}: field 'baseline': {ext.baseline:g} is not the tables' value {actual:.10g}: "
-                         "the baseline is the studies' model")
+                         "the baseline is the studies' model (write `baseline: tables` to take it from them)")
+    return ext
 
 
 def load_extensions(tables: dict, root: str | Path = ".") -> dict[str, Extension]:
@@ -216,10 +225,10 @@ def load_extensions(tables: dict, root: str | Path = ".") -> dict[str, Extension
     schema = yaml.safe_load(resources.files("post.schemas").joinpath("materials.schema.yaml").read_text())
     out = {}
     for name, entry in table["candidates"].items():
-        ext = Extension(name=name, baseline=float(entry["baseline"]), low=float(entry["range"][0]),
-                        high=float(entry["range"][1]), change=dict(entry["change"]))
-        _check(path, ext, tables, schema)
-        out[name] = ext
+        from_tables = entry["baseline"] == "tables"
+        ext = Extension(name=name, baseline=math.nan if from_tables else float(entry["baseline"]),
+                        low=float(entry["range"][0]), high=float(entry["range"][1]), change=dict(entry["change"]))
+        out[name] = _check(path, ext, tables, schema, from_tables)
     return out
 
 

@@ -135,6 +135,24 @@ BAD = {
 }
 
 
+def test_a_tables_baseline_follows_an_edit_of_the_tables(tmp_path):
+    import yaml
+
+    root = copy_project(tmp_path)
+    assert yaml.safe_load((root / "decks" / "extensions.yaml").read_text())["candidates"]["rubber_density"]["baseline"] == "tables"
+    materials = root / "decks" / "materials.yaml"
+    materials.write_text(materials.read_text().replace("density: 1300 ", "density: 1150 "))
+    tables = config.load_tables(root, "smoke")
+    assert tables["materials"]["materials"]["rubber"]["density"] == 1150
+    assert extensions.load_extensions(tables, root)["rubber_density"].baseline == 1150.0
+
+
+def test_a_model_feature_has_no_tables_baseline(tmp_path):
+    root = _write_extensions(tmp_path, lambda c: c["size_ratio"].update(baseline="tables"))
+    with pytest.raises(TableError, match="'size_ratio'.*field 'baseline'.*identity"):
+        extensions.load_extensions(config.load_tables(root, "smoke"), root)
+
+
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_a_bad_extensions_table_is_rejected_naming_file_candidate_and_field(tmp_path, case):
     edit, words = BAD[case]

@@ -13,7 +13,11 @@ properties:
       additionalProperties: false
       required: [baseline, range, change]
       properties:
-        baseline: {type: number, description: the parameter's value in the studies' model}
+        baseline:
+          description: "the parameter's value in the studies' model: a number, or `tables` (the tables' value, for a materials or heap_span change)"
+          oneOf:
+            - {type: number}
+            - {const: tables}
         range:
           type: array
           minItems: 2
