@@ -208,7 +208,10 @@ def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame,
 
     The margin (the spread) is estimated from every reference seed of the sweep case; the pairs
     are the sweep's seeds. ``holds`` is False at the first value (in the order of the table)
-    where any observable is not equivalent, and stays False beyond it.
+    where any observable is not equivalent, and stays False beyond it. A per-value test of a few
+    pairs rarely resolves one seed-to-seed deviation, so each setting is also read through a paired
+    linear trend over all its heaps (`stats.trend_equivalence`, ``trend_*`` columns, ``holds_trend``
+    and ``last_value_that_holds_trend``), refused where the line does not fit.
     """
     runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
     spec = tables["equivalence"]
@@ -234,24 +237,80 @@ def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame,
                          "ci_high": test.ci_high, "p_tost": test.p_tost, "verdict": test.verdict,
                          "resolved_below": test.resolved_below})
     table = pd.DataFrame(rows)
+    trends = _sweep_trends(tables, runs, ref)
+    table = table.merge(trends, on=["setting", "value", "observable"], how="left")
     limits = []
     for setting in SWEPT:
         sub = table[table["setting"] == setting]
-        holding, last = True, None
+        holding, last, holding_trend, last_trend = True, None, True, None
         for value in spec["sweeps"][setting]:
-            ok = bool((sub[sub["value"] == value]["verdict"] == "equivalent").all())
-            holding = holding and ok
-            table.loc[(table["setting"] == setting) & (table["value"] == value), "holds"] = holding
-            if holding:
-                last = value
+            at = sub[sub["value"] == value]
+            holding = holding and bool((at["verdict"] == "equivalent").all())
+            holding_trend = holding_trend and bool(at["trend_holds"].fillna(False).astype(bool).all())
+            where = (table["setting"] == setting) & (table["value"] == value)
+            table.loc[where, "holds"] = holding
+            table.loc[where, "holds_trend"] = holding_trend
+            last = value if holding else last
+            last_trend = value if holding_trend else last_trend
+        rejected = sorted(set(sub.loc[sub["trend_linear"] == False, "observable"]))  # noqa: E712
         limits.append({"setting": setting, "case": case, "last_value_that_holds": last,
+                       "last_value_that_holds_trend": last_trend, "trend_not_linear": ";".join(rejected),
                        "values": ";".join(f"{v:g}" for v in spec["sweeps"][setting]),
                        "observables": ";".join(spec["sweeps"]["observables"])})
     return table, pd.DataFrame(limits)
 
 
+def sweep_coordinate(tables: dict, setting: str, value: float | None) -> float:
+    """The coordinate along which a sweep's trend is fitted: the time-step fraction itself, or for
+    the modulus cap log10(E_max / min(cap, E_max)), E_max the stiffest material of the sweep case
+    (0 for the reference, uncapped; 1 per decade of softening). ``value`` None is the reference."""
+    if setting == "rayleigh_fraction":
+        return tables["equivalence"]["reference"]["timestep"]["rayleigh_fraction"] if value is None else float(value)
+    case = next(c for c in tables["repose"]["cases"] if c["id"] == tables["equivalence"]["sweeps"]["case"])
+    stiffest = max(tables["materials"]["materials"][m]["youngs_modulus"] for m in case["composition"])
+    return 0.0 if value is None else math.log10(stiffest / min(float(value), stiffest))
+
+
+def _sweep_trends(tables: dict, runs: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:
+    """Per setting and observable, `stats.trend_equivalence` over the reference heaps and every
+    sweep heap of that setting; one row per swept value (``trend_*`` columns)."""
+    spec = tables["equivalence"]
+    case = spec["sweeps"]["case"]
+    rows = []
+    for setting in SWEPT:
+        x_ref = sweep_coordinate(tables, setting, None)
+        heaps = [(seed, x_ref, r) for seed, r in ref.iterrows()]
+        for variant, s, value in sweep_variants(tables):
+            if s != setting:
+                continue
+            new = runs[(runs["case"] == case) & (runs["variant"] == variant)].set_index("seed")
+            heaps += [(seed, sweep_coordinate(tables, setting, value), r) for seed, r in new.iterrows()]
+        by_x = {sweep_coordinate(tables, setting, v): v for v in spec["sweeps"][setting]}
+        for observable in spec["sweeps"]["observables"]:
+            seeds = np.array([h[0] for h in heaps])
+            x = np.array([h[1] for h in heaps], dtype=float)
+            y = np.array([float(h[2][observable]) if h[2][observable] is not None else np.nan for h in heaps])
+            spread = float(ref[observable].std(ddof=1))
+            ok = np.isfinite(y)
+            try:
+                fit = stats.trend_equivalence(seeds[ok], x[ok], y[ok], x_ref, spread, spec["alpha"])
+            except ValueError as err:
+                rows += [{"setting": setting, "value": v, "observable": observable, "trend_note": str(err)}
+                         for v in spec["sweeps"][setting]]
+                continue
+            for level, shift, low, high, holds in zip(fit.levels, fit.shift, fit.ci_low, fit.ci_high, fit.holds):
+                rows.append({"setting": setting, "value": by_x[level], "observable": observable,
+                             "trend_shift": shift, "trend_ci_low": low, "trend_ci_high": high, "trend_holds": holds,
+                             "trend_linear": fit.linear, "trend_lack_of_fit_p": fit.lack_of_fit_p,
+                             "trend_slope": fit.slope, "trend_slope_se": fit.slope_se})
+    return pd.DataFrame(rows, columns=["setting", "value", "observable", "trend_shift", "trend_ci_low",
+                                       "trend_ci_high", "trend_holds", "trend_linear", "trend_lack_of_fit_p",
+                                       "trend_slope", "trend_slope_se", "trend_note"])
+
+
 def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
-    """Paired difference from the reference in units of the seed-to-seed spread, per setting."""
+    """Paired difference from the reference in units of the seed-to-seed spread, per setting: per
+    value the paired 90 % interval (points), and the pooled trend's shift with its 90 % band."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -264,8 +323,16 @@ def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
             x = obs["value"].to_numpy(float) * (1.0 + 0.03 * (k - 1.5))
             s = obs["spread_sd"].to_numpy(float)
             m = obs["mean_difference"].to_numpy(float)
-            ax.errorbar(x, m / s, yerr=[(m - obs["ci_low"]) / s, (obs["ci_high"] - m) / s], fmt="o-", capsize=3,
-                        label=observable)
+            bar = ax.errorbar(x, m / s, yerr=[(m - obs["ci_low"]) / s, (obs["ci_high"] - m) / s], fmt="o", capsize=3,
+                              label=observable)
+            if "trend_shift" in obs and obs["trend_shift"].notna().all():
+                # the pooled trend's shift and its 90 % interval (dashed: the line was rejected)
+                order = np.argsort(x)
+                style = "-" if bool(obs["trend_linear"].all()) else ":"
+                colour = bar[0].get_color()
+                ax.plot(x[order], (obs["trend_shift"].to_numpy(float) / s)[order], style, color=colour, lw=1.2)
+                ax.fill_between(x[order], (obs["trend_ci_low"].to_numpy(float) / s)[order],
+                                (obs["trend_ci_high"].to_numpy(float) / s)[order], color=colour, alpha=0.12)
         ax.axhspan(-1, 1, color="0.9", zorder=0)
         ax.axhline(0, color="0.5", lw=0.8)
         ax.set(xscale="log" if setting == "youngs_modulus_cap" else "linear",

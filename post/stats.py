@@ -22,7 +22,8 @@ import numpy as np
 from scipy import stats
 
 __all__ = ["mean_ci95", "Equivalence", "tost_paired", "paired_ratio", "paired_interval", "tost_one_sample",
-           "Direction", "direction_test", "linear_fit", "block_coefficients", "holm"]
+           "Direction", "direction_test", "linear_fit", "block_coefficients", "holm", "TrendEquivalence",
+           "trend_equivalence"]
 
 
 def mean_ci95(values) -> tuple[float, float]:
@@ -281,3 +282,91 @@ def holm(p_values) -> np.ndarray:
         running = max(running, min(1.0, (m - rank) * p[i]))
         adjusted[i] = running
     return adjusted
+
+
+@dataclass(frozen=True)
+class TrendEquivalence:
+    """Equivalence along a swept setting from a paired linear trend (``trend_equivalence``).
+
+    ``slope`` (unit of y per unit of x) with its standard error on ``df`` degrees of freedom;
+    per swept level ``levels`` (x, without the reference) the predicted shift from the reference
+    ``shift = slope (x - x_ref)`` and its (1 - 2 alpha) interval; ``holds`` where that interval
+    lies inside (-margin, +margin). ``lack_of_fit_p``: F test of the line against one mean per
+    level; below ``lack_of_fit_alpha`` the line does not describe the data, ``linear`` is False
+    and nothing holds (no limit is read from a model the data reject).
+    """
+
+    slope: float
+    slope_se: float
+    df: int
+    lack_of_fit_p: float
+    linear: bool
+    margin: float
+    levels: tuple
+    shift: tuple
+    ci_low: tuple
+    ci_high: tuple
+    holds: tuple
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def trend_equivalence(seeds, x, y, x_ref: float, margin: float, alpha: float = 0.05,
+                      lack_of_fit_alpha: float = 0.05) -> TrendEquivalence:
+    """How far a setting can move from ``x_ref`` before ``y`` shifts by ``margin``, from every heap at once.
+
+    ``seeds``, ``x``, ``y``: one entry per heap (1-D, equal length): its seed, the setting's value
+    (``x_ref`` for the reference heaps) and the observable. The model is ``y = a_seed + slope (x -
+    x_ref)``: one intercept per seed (heaps of one seed share their packing: the design's pairing)
+    and one slope, fitted by least squares over all heaps. Pooling the levels through the line is
+    what makes a few seeds per level enough: a per-level paired test of 3 pairs has a 90 % interval
+    of about 1.7 paired standard deviations, wider than a margin of one seed-to-seed deviation.
+    The price is the assumption of a line, which the lack-of-fit test checks.
+
+    Raises ``ValueError`` on unequal lengths, NaN, a non-positive margin, fewer than 3 levels
+    (reference included), or no degrees of freedom left for the lack-of-fit test.
+    """
+    seeds, x, y = np.asarray(seeds), np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if not (seeds.shape == x.shape == y.shape and x.ndim == 1):
+        raise ValueError(f"seeds, x and y need equal one-dimensional shapes, got {seeds.shape}, {x.shape}, {y.shape}")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("x or y contain NaN or inf")
+    if not margin > 0:
+        raise ValueError(f"the equivalence margin must be positive, got {margin}")
+    levels = np.unique(x)
+    if len(levels) < 3 or x_ref not in levels:
+        raise ValueError(f"a trend needs the reference and at least 2 other levels, got levels {levels.tolist()}")
+    seed_ids = np.unique(seeds)
+    one_hot = (seeds[:, None] == seed_ids[None, :]).astype(float)
+    line = np.column_stack([one_hot, x - x_ref])
+    others = [v for v in levels if v != x_ref]
+    cells = np.column_stack([one_hot] + [(x == v).astype(float) for v in others])
+    n = len(y)
+    rank_line, rank_cells = np.linalg.matrix_rank(line), np.linalg.matrix_rank(cells)
+    df_line, df_cells = n - rank_line, n - rank_cells
+    if df_cells < 1 or rank_cells <= rank_line:
+        raise ValueError(f"{n} heaps over {len(seed_ids)} seeds and {len(levels)} levels leave no degrees of "
+                         "freedom to test the line")
+    coef, *_ = np.linalg.lstsq(line, y, rcond=None)
+    rss_line = float(((y - line @ coef) ** 2).sum())
+    cell_coef, *_ = np.linalg.lstsq(cells, y, rcond=None)
+    rss_cells = float(((y - cells @ cell_coef) ** 2).sum())
+    if rss_cells == 0.0:
+        lack_p = 0.0 if rss_line > 1e-12 * max(1.0, float((y ** 2).sum())) else 1.0
+    else:
+        f = ((rss_line - rss_cells) / (df_line - df_cells)) / (rss_cells / df_cells)
+        lack_p = float(stats.f.sf(max(f, 0.0), df_line - df_cells, df_cells))
+    sigma2 = rss_line / df_line
+    cov = sigma2 * np.linalg.pinv(line.T @ line)
+    slope, se = float(coef[-1]), float(math.sqrt(max(cov[-1, -1], 0.0)))
+    t = float(stats.t.ppf(1.0 - alpha, df_line))
+    dx = np.array(others) - x_ref
+    shift, half = slope * dx, t * se * np.abs(dx)
+    low, high = shift - half, shift + half
+    linear = lack_p >= lack_of_fit_alpha
+    holds = (low > -margin) & (high < margin) & linear
+    return TrendEquivalence(slope=slope, slope_se=se, df=int(df_line), lack_of_fit_p=lack_p, linear=bool(linear),
+                            margin=float(margin), levels=tuple(float(v) for v in others),
+                            shift=tuple(map(float, shift)), ci_low=tuple(map(float, low)),
+                            ci_high=tuple(map(float, high)), holds=tuple(bool(h) for h in holds))

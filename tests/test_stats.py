@@ -227,3 +227,50 @@ def test_holm_keeps_the_family_wise_error_rate_under_the_global_null():
     adjusted = np.mean([(stats.holm(row) < 0.05).any() for row in p])
     assert raw > 0.35            # unadjusted: about 1 - 0.95^10 = 40 % of families claim something
     assert adjusted <= 0.06      # Holm: at most 5 %
+
+
+def _sweep(rng, effect, noise=0.1, levels=(1.0, 2.0, 3.0, 4.0)):
+    """Six reference seeds at x = 0 and the first three seeds at every level: the sweeps' design."""
+    offsets = rng.normal(0.0, 1.0, 6)               # seed-to-seed spread, shared by a seed's heaps
+    seeds = list(range(6)) + [s for _ in levels for s in range(3)]
+    x = [0.0] * 6 + [v for v in levels for _ in range(3)]
+    y = [offsets[s] + effect(v) + rng.normal(0.0, noise) for s, v in zip(seeds, x)]
+    return np.array(seeds), np.array(x), np.array(y)
+
+
+def _trend_replicates(effect, margin, n=200, seed=10):
+    rng = np.random.default_rng(seed)
+    return [stats.trend_equivalence(*_sweep(rng, effect), x_ref=0.0, margin=margin) for _ in range(n)]
+
+
+def test_trend_equivalence_holds_everywhere_without_an_effect():
+    results = _trend_replicates(lambda v: 0.0, margin=1.0)
+    assert np.mean([r.holds == (True, True, True, True) for r in results]) >= 0.9
+    # the lack-of-fit test rejects a true line at about its level (5 %)
+    assert np.mean([not r.linear for r in results]) <= 0.10
+
+
+def test_trend_equivalence_stops_where_a_planted_slope_reaches_the_margin():
+    # 0.5 per unit: the shift is 0.5 at x = 1 (inside +-1), 1.0 at x = 2 (on the margin), beyond it after
+    results = _trend_replicates(lambda v: 0.5 * v, margin=1.0)
+    linear = [r for r in results if r.linear]
+    assert len(linear) >= 0.9 * len(results)
+    assert np.mean([r.holds[0] for r in linear]) >= 0.95
+    # on the margin (x = 2) equivalence is declared at most at the test's level (5 %), beyond it never
+    assert np.mean([r.holds[1] for r in linear]) <= 0.10
+    assert not any(r.holds[2] or r.holds[3] for r in linear)
+    # the interval of the shift covers the planted 0.5 at the nominal 90 %
+    assert 0.85 <= np.mean([r.ci_low[0] < 0.5 < r.ci_high[0] for r in linear]) <= 0.95
+
+
+def test_trend_equivalence_refuses_a_curve_it_cannot_describe():
+    # flat, then a jump at the last level: no line fits, and no limit is read from one
+    results = _trend_replicates(lambda v: 0.0 if v < 4 else 2.0, margin=5.0)
+    assert np.mean([not r.linear and not any(r.holds) for r in results]) >= 0.95
+
+
+def test_trend_equivalence_needs_three_levels_and_spare_degrees_of_freedom():
+    with pytest.raises(ValueError, match="at least 2 other levels"):
+        stats.trend_equivalence([0, 1, 0, 1], [0.0, 0.0, 1.0, 1.0], [1.0, 2.0, 1.1, 2.1], x_ref=0.0, margin=1.0)
+    with pytest.raises(ValueError, match="no degrees of freedom"):
+        stats.trend_equivalence([0, 0, 0], [0.0, 1.0, 2.0], [1.0, 2.0, 3.0], x_ref=0.0, margin=1.0)
