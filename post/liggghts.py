@@ -91,13 +91,19 @@ def parse_thermo(text: str) -> list[dict[str, list[float]]]:
 
 def mpi_launcher(ranks: int, environ: Mapping[str, str] | None = None) -> list[str]:
     """The command prefix that starts ``ranks`` MPI processes: none for one rank; ``srun`` inside a
-    SLURM job that holds at least ``ranks`` tasks (the job's own allocation, the cluster's MPI
-    wiring; ``DEM_SRUN_MPI`` sets ``--mpi`` where the site's default does not fit Open MPI);
-    ``mpirun`` everywhere else."""
+    SLURM job (the job's own allocation and the cluster's MPI wiring; ``DEM_SRUN_MPI`` sets
+    ``--mpi`` where the site's default does not fit Open MPI); ``mpirun`` everywhere else.
+    ``DEM_MPI_LAUNCHER=mpirun`` or ``srun`` overrides the choice.
+
+    Inside the job the task count is not read from the environment: Snakemake's SLURM job step
+    removes the ``SLURM_*`` variables except the job's identity before it runs a job."""
     environ = os.environ if environ is None else environ
     if ranks <= 1:
         return []
-    if environ.get("SLURM_JOB_ID") and shutil.which("srun") and int(environ.get("SLURM_NTASKS", "1")) >= ranks:
+    choice = environ.get("DEM_MPI_LAUNCHER") or ("srun" if environ.get("SLURM_JOB_ID") and shutil.which("srun") else "mpirun")
+    if choice not in ("srun", "mpirun"):
+        raise LiggghtsError(f"DEM_MPI_LAUNCHER is {choice!r}: srun or mpirun")
+    if choice == "srun":
         srun = ["srun", f"--ntasks={ranks}", "--cpus-per-task=1", "--kill-on-bad-exit=1"]
         return srun + ([f"--mpi={environ['DEM_SRUN_MPI']}"] if environ.get("DEM_SRUN_MPI") else [])
     mpirun = ["mpirun", "-np", str(ranks)]

@@ -143,8 +143,10 @@ def test_a_running_heap_reports_its_stage_in_words(tmp_path, small, capfd):
 @pytest.mark.parametrize("environ, expected", [
     ({}, "mpirun"),                                                     # a workstation
     ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2"}, "srun"),               # an MPI job of 2 tasks
-    ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "1"}, "mpirun"),             # a 1-task job: its CPUs, mpirun's ranks
+    ({"SLURM_JOB_ID": "7"}, "srun"),                                    # the job step hides SLURM_NTASKS
     ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2", "DEM_SRUN_MPI": "pmix"}, "srun"),
+    ({"SLURM_JOB_ID": "7", "DEM_MPI_LAUNCHER": "mpirun"}, "mpirun"),    # a site's override
+    ({"DEM_MPI_LAUNCHER": "srun"}, "srun"),
 ])
 def test_the_launcher_is_srun_only_inside_a_slurm_job_with_the_tasks(monkeypatch, environ, expected):
     # whether srun is installed is the machine's; the choice is the runner's (tests/test_slurm.py runs it for real)
@@ -156,3 +158,8 @@ def test_the_launcher_is_srun_only_inside_a_slurm_job_with_the_tasks(monkeypatch
     else:
         assert command[1:3] == ["-np", "2"]
     assert liggghts.mpi_launcher(1, environ) == []                       # one rank: no launcher
+
+
+def test_an_unknown_launcher_is_refused():
+    with pytest.raises(liggghts.LiggghtsError, match="DEM_MPI_LAUNCHER"):
+        liggghts.mpi_launcher(2, {"DEM_MPI_LAUNCHER": "mpiexec.hydra"})

@@ -74,7 +74,7 @@ def _tail(path: Path, n: int = 8) -> str:
 
 
 @pytest.fixture(scope="module")
-def slurm(tmp_path_factory):
+def slurm(tmp_path_factory, request):
     missing = [d for d in DAEMONS if shutil.which(d) is None]
     if missing:
         pytest.skip(f"SLURM not installed ({', '.join(missing)} missing): bash setup.sh cluster")
@@ -85,11 +85,19 @@ def slurm(tmp_path_factory):
     for daemon in ("slurmctld", "slurmd"):
         if subprocess.run(["pgrep", "-x", daemon], capture_output=True).returncode == 0:
             pytest.skip(f"a {daemon} is already running on this machine: not starting a second")
+    # Snakemake's job step removes SLURM_CONF (it keeps only the job's identity among the SLURM
+    # variables), so srun inside a job reads the default path, as on a real cluster
+    system_conf = Path("/etc/slurm/slurm.conf")
+    if system_conf.exists():
+        pytest.skip(f"{system_conf} exists: this machine has its own SLURM, not starting a test one")
     root = tmp_path_factory.mktemp("slurm")
     (root / "state").mkdir()
     (root / "spool").mkdir()
     conf = root / "slurm.conf"
     conf.write_text(_conf(root))
+    system_conf.parent.mkdir(parents=True, exist_ok=True)
+    system_conf.write_text(conf.read_text())
+    request.addfinalizer(lambda: system_conf.unlink(missing_ok=True))   # also after a skip below
     env = dict(os.environ, SLURM_CONF=str(conf))
     started_munge = False
     if subprocess.run("munge -n | unmunge", shell=True, capture_output=True).returncode != 0:
@@ -113,9 +121,11 @@ def slurm(tmp_path_factory):
     else:
         subprocess.run(["scontrol", "shutdown"], env=env, capture_output=True)
         pytest.skip(f"the node never became idle (sinfo: {state!r}):\n{_tail(root / 'slurmd.log')}")
-    yield env, root
-    subprocess.run(["scontrol", "shutdown"], env=env, capture_output=True)
-    time.sleep(2)
+    try:
+        yield env, root
+    finally:
+        subprocess.run(["scontrol", "shutdown"], env=env, capture_output=True)
+        time.sleep(2)
     if started_munge:
         subprocess.run(["pkill", "-x", "munged"], capture_output=True)
 

@@ -14,8 +14,10 @@ show-failed-logs: true
 default-resources:
   runtime: 30
   mem_mb: 1000
-# A job's threads become its CPUs (cpus_per_task). Heap jobs: threads = the scale's MPI ranks; the
-# runner starts `mpirun -np ranks` inside the job, on the job's CPUs (post/liggghts.py).
+# A job's threads become its CPUs (cpus_per_task). A heap job of more than one MPI rank is an MPI
+# job (its rule's resources, rules/common.smk mpi_resources: mpi=srun, tasks=ranks, one CPU each):
+# inside it the runner starts the ranks with `srun` (post/liggghts.py mpi_launcher; set
+# DEM_SRUN_MPI=pmix where the site's MpiDefault does not wire Open MPI). 1-rank jobs run as they are.
 set-resources:
   repose_heap: {runtime: 60, mem_mb: 2000}
   repose_calibrate: {runtime: 600, mem_mb: 2000}
