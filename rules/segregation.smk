@@ -14,11 +14,13 @@ def segregation_outputs():
 rule segregation_analyse:
     """One mixture heap: truncation, particle-data fractions, renderings (Figure 8 analogues), DIP."""
     output:
-        f"{OUT}/segregation/heaps/{{case}}/seed{{seed}}.json",
+        analysis=f"{OUT}/segregation/heaps/{{case}}/seed{{seed}}.json",
+        # the renderings (Figure 8 analogues and the DIP overlay), each in the report
+        images=report(directory(f"{OUT}/segregation/images/{{case}}/seed{{seed}}"), patterns=["{name}.png"],
+                      caption="captions/segregation_images.rst", category="Segregation", subcategory="Renderings"),
     input:
         heap=f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json",
     params:
-        outdir=lambda w: f"{OUT}/segregation/images/{w.case}/seed{w.seed}",
         analysis={k: v for k, v in SEGREGATION.items() if k != "paper"},
     log:
         f"{OUT}/logs/segregation/{{case}}/seed{{seed}}.log",
@@ -26,7 +28,7 @@ rule segregation_analyse:
         f"{OUT}/benchmarks/segregation/{{case}}/seed{{seed}}.tsv"
     shell:
         "{PYTHON} -m post.segregation_study analyse --root {BASEDIR} --scale {SCALE} --heap {input.heap}"
-        " --outdir {params.outdir} --out {output} > {log} 2>&1"
+        " --outdir {output.images} --out {output.analysis} > {log} 2>&1"
 
 
 rule segregation_summary:

@@ -96,3 +96,26 @@ def test_segregation_by_particles_and_by_dip_of_renderings(smoke_run):
     images = smoke_run.parent / "segregation" / "images" / "mixture" / "seed0"
     for name in ("elevation_paper", "plan_paper", "truncated_plan_paper", "truncated_plan_photo"):
         assert (images / f"{name}.png").stat().st_size > 10_000
+
+
+def test_the_report_holds_every_figure_the_run_wrote_with_its_caption(smoke_run, tmp_path):
+    # every figure of the repose and segregation studies outside the per-heap run directories
+    # (whose slicing plots are diagnostics of one heap) is in the report, with a caption
+    work = smoke_run.parent.parent.parent
+    report = tmp_path / "report.html"
+    proc = subprocess.run(
+        [sys.executable, "-m", "snakemake", "--report", str(report), "results/smoke/repose/summary.csv",
+         "results/smoke/segregation/summary.csv", "--config", "scale=smoke"],
+        cwd=work, capture_output=True, text=True, timeout=600,
+    )
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    html = report.read_text(errors="replace")
+    figures = sorted(p.relative_to(work).as_posix() for study in ("repose", "segregation")
+                     for p in (work / "results" / "smoke" / study).rglob("*")
+                     if p.suffix in (".png", ".gif") and "runs" not in p.relative_to(work).parts)
+    assert any("segregation/images" in f for f in figures) and any(f.endswith("angles.png") for f in figures)
+    for figure in figures:
+        start = html.find(f'"{figure}": {{')
+        assert start >= 0, f"{figure} is not in the report"
+        entry = html[start:start + 4000]
+        assert '"caption": "<p>' in entry, f"{figure} has no caption"
