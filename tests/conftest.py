@@ -1,6 +1,8 @@
 """Shared fixtures: the project root, and skips for what a machine lacks."""
 
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -23,6 +25,28 @@ def copy_project(dest: Path) -> Path:
         source = ROOT / part
         (shutil.copytree if source.is_dir() else shutil.copy)(source, dest / part)
     return dest
+
+
+def report_gaps(work: Path, targets: list[str], studies: list[str], scale: str = "smoke") -> tuple[list[str], list[str]]:
+    """Build ``snakemake --report`` of ``targets`` in ``work``; return (figures, gaps): every figure
+    (png, gif) the run wrote under ``results/<scale>/<study>`` outside per-heap ``runs`` directories,
+    and those the report lacks or holds without a caption."""
+    report = work / "report-check.html"
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "--report", str(report), *targets,
+                           "--config", f"scale={scale}"], cwd=work, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    html = report.read_text(errors="replace")
+    figures = sorted(p.relative_to(work).as_posix() for study in studies
+                     for p in (work / "results" / scale / study).rglob("*")
+                     if p.suffix in (".png", ".gif") and "runs" not in p.relative_to(work).parts)
+    gaps = []
+    for figure in figures:
+        start = html.find(f'"{figure}": {{')
+        if start < 0:
+            gaps.append(f"{figure}: not in the report")
+        elif '"caption": "<p>' not in html[start:start + 4000]:
+            gaps.append(f"{figure}: no caption")
+    return figures, gaps
 
 
 def pytest_collection_modifyitems(config, items):

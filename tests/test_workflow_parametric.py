@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import copy_project
+from tests.conftest import copy_project, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -57,6 +57,13 @@ def test_outputs_have_the_columns_and_intervals(smoke_run):
     for figure in ("table3.png", "density_friction.png", "stiffness_check.png"):
         assert (out / figure).stat().st_size > 10_000
     assert (out / "claims.csv").exists()
+
+
+def test_the_report_holds_every_parametric_figure_with_its_caption(smoke_run):
+    # before the tests below edit the table
+    figures, gaps = report_gaps(smoke_run, ["results/smoke/parametric/table3.csv"], ["parametric"])
+    assert {"table3.png", "density_friction.png", "stiffness_check.png"} <= {f.rsplit("/", 1)[-1] for f in figures}
+    assert gaps == []
 
 
 def test_identical_configurations_run_once(smoke_run):

@@ -13,17 +13,19 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import copy_project
+from tests.conftest import copy_project, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
+
+SMOKE_TARGETS = ["results/smoke/repose/summary.csv", "results/smoke/segregation/summary.csv",
+                 "results/smoke/repose/animations/mixture.gif"]
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, root):
     work = tmp_path_factory.mktemp("repose")
     copy_project(work)
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--cores", "2", "results/smoke/repose/summary.csv",
-         "results/smoke/segregation/summary.csv", "--config", "scale=smoke"],
+        [sys.executable, "-m", "snakemake", "--cores", "2", *SMOKE_TARGETS, "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -98,24 +100,11 @@ def test_segregation_by_particles_and_by_dip_of_renderings(smoke_run):
         assert (images / f"{name}.png").stat().st_size > 10_000
 
 
-def test_the_report_holds_every_figure_the_run_wrote_with_its_caption(smoke_run, tmp_path):
-    # every figure of the repose and segregation studies outside the per-heap run directories
-    # (whose slicing plots are diagnostics of one heap) is in the report, with a caption
+def test_the_report_holds_every_figure_the_run_wrote_with_its_caption(smoke_run):
+    # every figure of the repose and segregation studies, the animation included, outside the
+    # per-heap run directories (whose slicing plots are diagnostics of one heap)
     work = smoke_run.parent.parent.parent
-    report = tmp_path / "report.html"
-    proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--report", str(report), "results/smoke/repose/summary.csv",
-         "results/smoke/segregation/summary.csv", "--config", "scale=smoke"],
-        cwd=work, capture_output=True, text=True, timeout=600,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    html = report.read_text(errors="replace")
-    figures = sorted(p.relative_to(work).as_posix() for study in ("repose", "segregation")
-                     for p in (work / "results" / "smoke" / study).rglob("*")
-                     if p.suffix in (".png", ".gif") and "runs" not in p.relative_to(work).parts)
+    figures, gaps = report_gaps(work, SMOKE_TARGETS, ["repose", "segregation"])
     assert any("segregation/images" in f for f in figures) and any(f.endswith("angles.png") for f in figures)
-    for figure in figures:
-        start = html.find(f'"{figure}": {{')
-        assert start >= 0, f"{figure} is not in the report"
-        entry = html[start:start + 4000]
-        assert '"caption": "<p>' in entry, f"{figure} has no caption"
+    assert any(f.endswith(".gif") for f in figures)
+    assert gaps == []

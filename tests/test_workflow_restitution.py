@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from post import config, restitution
-from tests.conftest import copy_project
+from tests.conftest import copy_project, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -79,3 +79,10 @@ def test_figures_and_benchmarks_exist(smoke_run):
     assert (smoke_run / "rebound_heights.png").stat().st_size > 10_000
     benchmarks = list((smoke_run.parent / "benchmarks" / "restitution").rglob("*.tsv"))
     assert len(benchmarks) >= 12  # 8 sweep series + 4 calibration jobs
+
+
+def test_the_report_holds_every_restitution_figure_with_its_caption(smoke_run):
+    figures, gaps = report_gaps(smoke_run.parents[2], ["results/smoke/restitution/calibration.csv",
+                                                       "results/smoke/restitution/alpha_vs_zeta.csv"], ["restitution"])
+    assert {"alpha_vs_zeta.png", "rebound_heights.png"} <= {f.rsplit("/", 1)[-1] for f in figures}
+    assert gaps == []
