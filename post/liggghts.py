@@ -90,17 +90,19 @@ def parse_thermo(text: str) -> list[dict[str, list[float]]]:
 
 
 def mpi_launcher(ranks: int, environ: Mapping[str, str] | None = None) -> list[str]:
-    """The command prefix that starts ``ranks`` MPI processes: none for one rank; ``srun`` inside a
-    SLURM job (the job's own allocation and the cluster's MPI wiring; ``DEM_SRUN_MPI`` sets
-    ``--mpi`` where the site's default does not fit Open MPI); ``mpirun`` everywhere else.
-    ``DEM_MPI_LAUNCHER=mpirun`` or ``srun`` overrides the choice.
+    """The command prefix that starts ``ranks`` MPI processes: none for one rank; ``srun`` in a
+    SLURM job's batch script (an MPI job: the job's own tasks and the cluster's MPI wiring;
+    ``DEM_SRUN_MPI`` sets ``--mpi`` where the site's default does not fit Open MPI); ``mpirun``
+    everywhere else, also inside a job step (``SLURM_STEP_ID`` set: a step already holds the job's
+    CPUs, and a nested srun would wait for them). ``DEM_MPI_LAUNCHER=mpirun`` or ``srun`` overrides.
 
-    Inside the job the task count is not read from the environment: Snakemake's SLURM job step
-    removes the ``SLURM_*`` variables except the job's identity before it runs a job."""
+    The task count is not read from the environment: Snakemake's SLURM job step removes the
+    ``SLURM_*`` variables except the job's identity before it runs an MPI job's command."""
     environ = os.environ if environ is None else environ
     if ranks <= 1:
         return []
-    choice = environ.get("DEM_MPI_LAUNCHER") or ("srun" if environ.get("SLURM_JOB_ID") and shutil.which("srun") else "mpirun")
+    in_batch = bool(environ.get("SLURM_JOB_ID")) and not environ.get("SLURM_STEP_ID")
+    choice = environ.get("DEM_MPI_LAUNCHER") or ("srun" if in_batch and shutil.which("srun") else "mpirun")
     if choice not in ("srun", "mpirun"):
         raise LiggghtsError(f"DEM_MPI_LAUNCHER is {choice!r}: srun or mpirun")
     if choice == "srun":

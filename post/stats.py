@@ -322,7 +322,10 @@ def trend_equivalence(seeds, x, y, x_ref: float, margin: float, alpha: float = 0
     and one slope, fitted by least squares over all heaps. Pooling the levels through the line is
     what makes a few seeds per level enough: a per-level paired test of 3 pairs has a 90 % interval
     of about 1.7 paired standard deviations, wider than a margin of one seed-to-seed deviation.
-    The price is the assumption of a line, which the lack-of-fit test checks.
+    The price is the assumption of a line, which the lack-of-fit test checks only coarsely: a
+    response that curves (a shift that reaches the margin at the first level and then levels off)
+    can pass it and be declared to hold where it does not. A limit from this function is a limit
+    under the line, to be quoted as such, not a model-free equivalence.
 
     Raises ``ValueError`` on unequal lengths, NaN, a non-positive margin, fewer than 3 levels
     (reference included), or no degrees of freedom left for the lack-of-fit test.
@@ -348,18 +351,26 @@ def trend_equivalence(seeds, x, y, x_ref: float, margin: float, alpha: float = 0
     if df_cells < 1 or rank_cells <= rank_line:
         raise ValueError(f"{n} heaps over {len(seed_ids)} seeds and {len(levels)} levels leave no degrees of "
                          "freedom to test the line")
-    coef, *_ = np.linalg.lstsq(line, y, rcond=None)
-    rss_line = float(((y - line @ coef) ** 2).sum())
+    # the slope within seeds (x and y centred on each seed's means): the least-squares slope of
+    # the model with one intercept per seed, and its variance sigma^2 / sum of centred x^2
+    index = np.searchsorted(seed_ids, seeds)
+    counts = np.bincount(index).astype(float)
+    xc = x - (np.bincount(index, weights=x) / counts)[index]
+    yc = y - (np.bincount(index, weights=y) / counts)[index]
+    sxx = float((xc ** 2).sum())
+    slope = float((xc * yc).sum() / sxx)
+    rss_line = float(((yc - slope * xc) ** 2).sum())
     cell_coef, *_ = np.linalg.lstsq(cells, y, rcond=None)
     rss_cells = float(((y - cells @ cell_coef) ** 2).sum())
-    if rss_cells == 0.0:
-        lack_p = 0.0 if rss_line > 1e-12 * max(1.0, float((y ** 2).sum())) else 1.0
+    total = float(((y - y.mean()) ** 2).sum())
+    if rss_cells <= 1e-12 * max(total, np.finfo(float).tiny):
+        # the level means fit exactly: the line fits as well, or it does not at all
+        lack_p = 1.0 if rss_line <= 1e-12 * max(total, np.finfo(float).tiny) else 0.0
     else:
         f = ((rss_line - rss_cells) / (df_line - df_cells)) / (rss_cells / df_cells)
         lack_p = float(stats.f.sf(max(f, 0.0), df_line - df_cells, df_cells))
     sigma2 = rss_line / df_line
-    cov = sigma2 * np.linalg.pinv(line.T @ line)
-    slope, se = float(coef[-1]), float(math.sqrt(max(cov[-1, -1], 0.0)))
+    se = float(math.sqrt(sigma2 / sxx))
     t = float(stats.t.ppf(1.0 - alpha, df_line))
     dx = np.array(others) - x_ref
     shift, half = slope * dx, t * se * np.abs(dx)

@@ -27,9 +27,9 @@ def study_params(*keys):
 
 def mpi_resources(ranks):
     """A job that runs one heap on ``ranks`` > 1 MPI ranks is an MPI job on SLURM: ``ranks`` tasks of
-    one CPU, started by ``srun`` inside the job (post/liggghts.py, mpi_launcher). A local run
+    one CPU on one node, started by ``srun`` inside the job (post/liggghts.py, mpi_launcher). A local run
     ignores these resources; a 1-rank job has none."""
-    return {"mpi": "srun", "tasks": ranks, "cpus_per_task": 1} if ranks > 1 else {}
+    return {"mpi": "srun", "tasks": ranks, "cpus_per_task": 1, "nodes": 1} if ranks > 1 else {}
 
 
 def by_id(items, item_id):

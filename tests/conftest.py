@@ -1,5 +1,6 @@
 """Shared fixtures: the project root, and skips for what a machine lacks."""
 
+import json
 import shutil
 import subprocess
 import sys
@@ -20,7 +21,8 @@ def root() -> Path:
 
 
 def copy_project(dest: Path) -> Path:
-    """Copy the workflow's files into ``dest`` (for tests that edit tables or run Snakemake)."""
+    """Copy the workflow's files into ``dest`` (created if missing; for tests that edit tables or run Snakemake)."""
+    dest.mkdir(parents=True, exist_ok=True)
     for part in PROJECT_PARTS:
         source = ROOT / part
         (shutil.copytree if source.is_dir() else shutil.copy)(source, dest / part)
@@ -36,16 +38,15 @@ def report_gaps(work: Path, targets: list[str], studies: list[str], scale: str =
                            "--config", f"scale={scale}"], cwd=work, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     html = report.read_text(errors="replace")
+    # the report embeds its entries as a JS object literal: results = {"<path>": {..., "caption": ...}}
+    start = html.find("results = {")
+    assert start >= 0, "no results in the report"
+    results, _ = json.JSONDecoder().raw_decode(html, start + len("results = "))
     figures = sorted(p.relative_to(work).as_posix() for study in studies
                      for p in (work / "results" / scale / study).rglob("*")
                      if p.suffix in (".png", ".gif") and "runs" not in p.relative_to(work).parts)
-    gaps = []
-    for figure in figures:
-        start = html.find(f'"{figure}": {{')
-        if start < 0:
-            gaps.append(f"{figure}: not in the report")
-        elif '"caption": "<p>' not in html[start:start + 4000]:
-            gaps.append(f"{figure}: no caption")
+    gaps = [f"{f}: not in the report" if f not in results else f"{f}: no caption"
+            for f in figures if f not in results or not str(results[f].get("caption") or "").strip()]
     return figures, gaps
 
 

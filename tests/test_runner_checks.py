@@ -144,11 +144,12 @@ def test_a_running_heap_reports_its_stage_in_words(tmp_path, small, capfd):
     ({}, "mpirun"),                                                     # a workstation
     ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2"}, "srun"),               # an MPI job of 2 tasks
     ({"SLURM_JOB_ID": "7"}, "srun"),                                    # the job step hides SLURM_NTASKS
+    ({"SLURM_JOB_ID": "7", "SLURM_STEP_ID": "0"}, "mpirun"),           # inside a step: no nested srun
     ({"SLURM_JOB_ID": "7", "SLURM_NTASKS": "2", "DEM_SRUN_MPI": "pmix"}, "srun"),
     ({"SLURM_JOB_ID": "7", "DEM_MPI_LAUNCHER": "mpirun"}, "mpirun"),    # a site's override
     ({"DEM_MPI_LAUNCHER": "srun"}, "srun"),
 ])
-def test_the_launcher_is_srun_only_inside_a_slurm_job_with_the_tasks(monkeypatch, environ, expected):
+def test_the_launcher_is_srun_only_in_a_slurm_batch_script(monkeypatch, environ, expected):
     # whether srun is installed is the machine's; the choice is the runner's (tests/test_slurm.py runs it for real)
     monkeypatch.setattr(liggghts.shutil, "which", lambda name: f"/usr/bin/{name}")
     command = liggghts.mpi_launcher(2, environ)

@@ -274,3 +274,19 @@ def test_trend_equivalence_needs_three_levels_and_spare_degrees_of_freedom():
         stats.trend_equivalence([0, 1, 0, 1], [0.0, 0.0, 1.0, 1.0], [1.0, 2.0, 1.1, 2.1], x_ref=0.0, margin=1.0)
     with pytest.raises(ValueError, match="no degrees of freedom"):
         stats.trend_equivalence([0, 0, 0], [0.0, 1.0, 2.0], [1.0, 2.0, 3.0], x_ref=0.0, margin=1.0)
+
+
+def test_trend_equivalence_is_a_limit_under_the_line_not_model_free():
+    # the limitation the README states: a concave response that reaches the margin at the first
+    # level (shift sqrt(x)) mostly passes the lack-of-fit test, and the line then under-predicts
+    # its shift there; with the sweeps' noise (within-seed scatter about the spread) it is declared
+    # to hold at the first level in most datasets (measured about 80 %)
+    rng = np.random.default_rng(14)
+    held = []
+    for _ in range(300):
+        offsets = rng.normal(0.0, 0.3, 6)
+        seeds = list(range(6)) + [s for _ in range(4) for s in range(3)]
+        x = [0.0] * 6 + [v for v in (1.0, 2.0, 3.0, 4.0) for _ in range(3)]
+        y = [offsets[s] + math.sqrt(v) + rng.normal(0.0, 0.95) for s, v in zip(seeds, x)]
+        held.append(stats.trend_equivalence(seeds, x, y, x_ref=0.0, margin=1.0).holds[0])
+    assert np.mean(held) > 0.5
