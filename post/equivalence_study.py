@@ -268,7 +268,10 @@ def sweep_coordinate(tables: dict, setting: str, value: float | None) -> float:
         return tables["equivalence"]["reference"]["timestep"]["rayleigh_fraction"] if value is None else float(value)
     case = next(c for c in tables["repose"]["cases"] if c["id"] == tables["equivalence"]["sweeps"]["case"])
     stiffest = max(tables["materials"]["materials"][m]["youngs_modulus"] for m in case["composition"])
-    return 0.0 if value is None else math.log10(stiffest / min(float(value), stiffest))
+    if value is not None and float(value) >= stiffest:
+        raise ValueError(f"decks/equivalence.yaml sweeps.youngs_modulus_cap: {value:g} Pa caps nothing (the case's "
+                         f"stiffest material is {stiffest:g} Pa): it is the reference, not a sweep point")
+    return 0.0 if value is None else math.log10(stiffest / float(value))
 
 
 def _sweep_trends(tables: dict, runs: pd.DataFrame, ref: pd.DataFrame) -> pd.DataFrame:

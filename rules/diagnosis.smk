@@ -52,6 +52,8 @@ rule diagnosis:
         measured=str(MEASURED.path),
         restitution=restitution_for(PARTICLE_MATERIALS),
         templates=["templates/heap.in.j2", "templates/drop.in.j2", "templates/_contact.j2"],
+        # the candidates and the diagnosis's thresholds: editing them reruns it (runs stay cached)
+        diagnosis_tables=["decks/extensions.yaml", "decks/diagnosis.yaml"],
     params:
         # what the diagnosis depends on beyond its inputs: editing a table reruns it (runs stay cached)
         tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
