@@ -11,7 +11,8 @@ cd "$(dirname "$(readlink -f "$0")")"
 
 # chromium: the tests open the HTML report in a headless browser
 APT_PACKAGES=(liggghts openmpi-bin coreutils python3-venv libegl1 libegl-mesa0 libgl1-mesa-dri libglx-mesa0 chromium)
-[ "${1:-}" = cluster ] && APT_PACKAGES+=(slurm-wlm munge)
+# libpmix-dev: the libpmix.so that SLURM's PMIx plugin loads to wire an MPI job's ranks (srun --mpi=pmix)
+[ "${1:-}" = cluster ] && APT_PACKAGES+=(slurm-wlm munge libpmix-dev)
 
 install_system() {
     local missing=()

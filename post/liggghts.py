@@ -154,6 +154,10 @@ def run_liggghts(
     workdir = deck.parent
     screen, log = workdir / "screen.txt", workdir / "log.txt"
     env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    if ranks <= 1:
+        # one process, no launcher: a plain singleton. Inside a SLURM step Open MPI would otherwise
+        # see the step's variables and demand PMI wiring that a single process does not need
+        env = {k: v for k, v in env.items() if not k.startswith(("SLURM_", "PMIX_", "PMI_"))}
     start = last_report = time.monotonic()
     last_line = ""
     with open(screen, "w") as out:

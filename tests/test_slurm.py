@@ -60,7 +60,7 @@ JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 JobCompType=jobcomp/filetxt
 JobCompLoc={root}/jobcomp.txt
-MpiDefault=pmix
+MpiDefault=none
 NodeName={host} CPUs={os.cpu_count()} RealMemory={mem_mb} State=UNKNOWN
 PartitionName=main Nodes={host} Default=YES MaxTime=INFINITE State=UP
 """
@@ -98,7 +98,9 @@ def slurm(tmp_path_factory, request):
     system_conf.parent.mkdir(parents=True, exist_ok=True)
     system_conf.write_text(conf.read_text())
     request.addfinalizer(lambda: system_conf.unlink(missing_ok=True))   # also after a skip below
-    env = dict(os.environ, SLURM_CONF=str(conf))
+    # single-process steps (a drop calibration) run without PMI; the heap's ranks are wired by PMIx
+    # (Debian's Open MPI has no PMI-2 support): what a site sets with DEM_SRUN_MPI
+    env = dict(os.environ, SLURM_CONF=str(conf), DEM_SRUN_MPI="pmix")
     started_munge = False
     if subprocess.run("munge -n | unmunge", shell=True, capture_output=True).returncode != 0:
         Path("/run/munge").mkdir(parents=True, exist_ok=True)
