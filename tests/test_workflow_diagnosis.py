@@ -100,18 +100,28 @@ def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
     chromium = shutil.which("chromium")
     if chromium is None:
         pytest.skip("chromium not installed (bash setup.sh install adds it)")
-    shot = tmp_path / "report.png"
-    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
-                    "--virtual-time-budget=10000", f"--screenshot={shot}", report.as_uri()],
-                   capture_output=True, timeout=180)
-    gray = cv2.cvtColor(cv2.imread(str(shot)), cv2.COLOR_BGR2GRAY)
-    assert gray.shape == (1000, 1400)
     # rendered, the report draws its navigation bar on the left, darker than the page (its shade
     # fades in: mean grey 93 to 180 in screenshots, 255 on the page), and its workflow graph, whose
-    # rule names and nodes are the only dark pixels beside the bar (551 measured)
-    bar, page = gray[100:800, :250].mean(), gray[100:800, 400:].mean()
-    assert page > 200 and bar < page - 50
-    assert (gray[100:800, 280:] < 128).sum() > 100
+    # rule names and nodes are the only dark pixels beside the bar (551 measured). Headless
+    # Chromium takes its screenshot when its virtual time runs out, sometimes before the page's
+    # scripts have drawn: up to three screenshots with longer budgets, the last one judged.
+    gray = None
+    for attempt, budget in enumerate((10000, 30000, 60000)):
+        shot = tmp_path / f"report{attempt}.png"
+        subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
+                        f"--virtual-time-budget={budget}", f"--screenshot={shot}", report.as_uri()],
+                       capture_output=True, timeout=180)
+        image = cv2.imread(str(shot))
+        if image is None:
+            continue
+        gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        bar, page = gray[100:800, :250].mean(), gray[100:800, 400:].mean()
+        dark = int((gray[100:800, 280:] < 128).sum())
+        if page > 200 and bar < page - 50 and dark > 100:
+            break
+    assert gray is not None and gray.shape == (1000, 1400)
+    assert page > 200 and bar < page - 50, (bar, page)
+    assert dark > 100, dark
 
 
 def test_nothing_planted_names_nothing(diagnosed):
