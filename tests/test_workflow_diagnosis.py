@@ -100,11 +100,12 @@ def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
     chromium = shutil.which("chromium")
     if chromium is None:
         pytest.skip("chromium not installed (bash setup.sh install adds it)")
-    # rendered, the report draws its navigation bar on the left, darker than the page (its shade
-    # fades in: mean grey 93 to 180 in screenshots, 255 on the page), and its workflow graph, whose
-    # rule names and nodes are the only dark pixels beside the bar (551 measured). Headless
-    # Chromium takes its screenshot when its virtual time runs out, sometimes before the page's
-    # scripts have drawn: up to three screenshots with longer budgets, the last one judged.
+    # rendered, the report draws on a white page its search box (dark), its navigation links
+    # (Workflow, Statistics, About, Results: dark text, on a bar whose shade fades from dark to
+    # white, so the bar itself is not judged) and its workflow graph, whose rule names and nodes are
+    # the only dark pixels right of the bar (551 and 777 measured; the links 859 and 19,736 with the
+    # bar white and dark). Headless Chromium sometimes shoots before the page's scripts have drawn:
+    # up to three screenshots with longer virtual-time budgets, the last one judged.
     gray = None
     for attempt, budget in enumerate((10000, 30000, 60000)):
         shot = tmp_path / f"report{attempt}.png"
@@ -115,13 +116,14 @@ def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
         if image is None:
             continue
         gray = cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        bar, page = gray[100:800, :250].mean(), gray[100:800, 400:].mean()
-        dark = int((gray[100:800, 280:] < 128).sum())
-        if page > 200 and bar < page - 50 and dark > 100:
+        page, search = gray[100:800, 400:].mean(), gray[35:65, 10:250].mean()
+        links, graph = int((gray[85:165, :250] < 128).sum()), int((gray[100:800, 280:] < 128).sum())
+        if page > 200 and search < 128 and links > 300 and graph > 100:
             break
     assert gray is not None and gray.shape == (1000, 1400)
-    assert page > 200 and bar < page - 50, (bar, page)
-    assert dark > 100, dark
+    assert page > 200 and search < 128, (page, search)
+    assert links > 300, links
+    assert graph > 100, graph
 
 
 def test_nothing_planted_names_nothing(diagnosed):
