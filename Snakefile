@@ -11,6 +11,7 @@
 # analysis: post/. One rule module per study:
 
 include: "rules/common.smk"
+include: "rules/report.smk"
 include: "rules/restitution.smk"
 include: "rules/repose.smk"
 include: "rules/animation.smk"

@@ -1,4 +1,5 @@
 # Shared by every study: the scale, the validated tables, output locations.
+import os
 import sys
 
 from post.config import TableError, load_tables
@@ -15,6 +16,7 @@ OUT = "results" if SCALE == "default" else f"results/{SCALE}"
 # Jobs read the same tables as the parse step, wherever snakemake is started from.
 BASEDIR = workflow.basedir
 PYTHON = sys.executable
+CAPTIONS = f"{BASEDIR}/rules/captions"
 
 
 def study_params(*keys):
@@ -23,6 +25,18 @@ def study_params(*keys):
     for key in keys:
         node = node[key]
     return node
+
+
+def caption_of(figure):
+    """The caption a rule writes beside ``figure``: its template in rules/captions/ with this run's
+    headline numbers (post/captions.py)."""
+    return os.path.splitext(figure)[0] + ".caption.rst"
+
+
+def captioned(figure, category, **kwargs):
+    """``figure`` in the report with the caption its rule writes (``caption_of``). A caption path
+    cannot hold wildcards: per-case figures keep a fixed caption."""
+    return report(figure, caption=os.path.abspath(caption_of(figure)), category=category, **kwargs)
 
 
 def mpi_resources(ranks):

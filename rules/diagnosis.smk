@@ -21,8 +21,23 @@ except MeasuredDataError as err:
     sys.exit(f"Error in the measured data:\n{err}")
 
 
+DIAGNOSIS_FIGURES = ["residuals", "candidates", "heldout"]
+DIAGNOSIS_CAPTION_COMMANDS = " && ".join(
+    f"{PYTHON} -m post.captions caption --template {CAPTIONS}/diagnosis_{name}.rst"
+    f" --table diagnosis={OUT}/diagnosis/{MEASURED.dataset}/diagnosis.json"
+    f" --out {caption_of(f'{OUT}/diagnosis/{MEASURED.dataset}/{name}.png')}"
+    for name in DIAGNOSIS_FIGURES)
+
+
+def diagnosis_figure(name):
+    """A diagnosis figure in the report, captioned by the caption the rule writes for MEASURED.dataset."""
+    caption = os.path.abspath(caption_of(f"{OUT}/diagnosis/{MEASURED.dataset}/{name}.png"))
+    return report(f"{OUT}/diagnosis/{{dataset}}/{name}.png", caption=caption, category="Diagnosis")
+
+
 def diagnosis_outputs(dataset):
-    return [f"{OUT}/diagnosis/{dataset}/{name}" for name in ("diagnosis.json", "report.md")]
+    return [f"{OUT}/diagnosis/{dataset}/{name}" for name in
+            ("diagnosis.json", "report.md", *(f"{figure}.caption.rst" for figure in DIAGNOSIS_FIGURES))]
 
 
 rule diagnose:
@@ -42,12 +57,11 @@ rule diagnosis:
     output:
         json=f"{OUT}/diagnosis/{{dataset}}/diagnosis.json",
         report=f"{OUT}/diagnosis/{{dataset}}/report.md",
-        residuals=report(f"{OUT}/diagnosis/{{dataset}}/residuals.png", caption="captions/diagnosis_residuals.rst",
-                         category="Diagnosis"),
-        candidates=report(f"{OUT}/diagnosis/{{dataset}}/candidates.png", caption="captions/diagnosis_candidates.rst",
-                          category="Diagnosis"),
-        heldout=report(f"{OUT}/diagnosis/{{dataset}}/heldout.png", caption="captions/diagnosis_heldout.rst",
-                       category="Diagnosis"),
+        # a caption path holds no wildcard: the rule only ever runs for MEASURED.dataset
+        residuals=diagnosis_figure("residuals"),
+        candidates=diagnosis_figure("candidates"),
+        heldout=diagnosis_figure("heldout"),
+        captions=[f"{OUT}/diagnosis/{{dataset}}/{name}.caption.rst" for name in DIAGNOSIS_FIGURES],
     input:
         measured=str(MEASURED.path),
         restitution=restitution_for(PARTICLE_MATERIALS),
@@ -71,6 +85,7 @@ rule diagnosis:
         "{PYTHON} -m post.diagnosis_study diagnose --root {BASEDIR} --scale {SCALE} --measured {input.measured}"
         " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers $(( {threads} / {params.ranks} > 0 ? {threads} / {params.ranks} : 1 ))"
         " {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
+        " && ( {DIAGNOSIS_CAPTION_COMMANDS} ) >> {log} 2>&1"
 
 
 # Defined only with a truth file: a synthetic dataset diagnosed later is then an input file like any

@@ -15,7 +15,9 @@ PAIR_RULE_VARIANTS = pair_rule_variants(TABLES)
 
 def equivalence_outputs():
     return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png",
-            f"{OUT}/equivalence/bisect.csv", f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png"]
+            f"{OUT}/equivalence/bisect.csv", f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png",
+            *report_tables("equivalence", ["heap_shortcuts", "heap_shortcuts_cost", "bisect", "sweep_limits"]),
+            *(caption_of(f"{OUT}/equivalence/{name}.png") for name in ("heap_shortcuts", "bisect", "sweeps"))]
 
 
 # Not part of the default target: its reference heaps are the expensive old decks (about 40 min
@@ -31,6 +33,8 @@ rule pair_rules:
     input:
         f"{OUT}/equivalence/pair_rules.csv",
         f"{OUT}/equivalence/pair_rules.png",
+        report_tables("equivalence", ["pair_rules", "pair_rules_cost"]),
+        caption_of(f"{OUT}/equivalence/pair_rules.png"),
 
 
 rule equivalence_heap:
@@ -71,7 +75,8 @@ rule equivalence_summary:
     output:
         table=f"{OUT}/equivalence/heap_shortcuts.csv",
         cost=f"{OUT}/equivalence/heap_shortcuts_cost.csv",
-        figure=report(f"{OUT}/equivalence/heap_shortcuts.png", caption="captions/heap_shortcuts.rst", category="Equivalence"),
+        figure=captioned(f"{OUT}/equivalence/heap_shortcuts.png", "Equivalence"),
+        caption=caption_of(f"{OUT}/equivalence/heap_shortcuts.png"),
     input:
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{{case}}/seed{{seed}}.json",
                variant=["reference", "shortcut"], case=EQUIVALENCE["cases"], seed=EQUIVALENCE_SEEDS),
@@ -84,6 +89,8 @@ rule equivalence_summary:
     shell:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
+        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
 
 
 rule equivalence_bisect:
@@ -91,7 +98,8 @@ rule equivalence_bisect:
     output:
         table=f"{OUT}/equivalence/bisect.csv",
         cost=f"{OUT}/equivalence/bisect_cost.csv",
-        figure=report(f"{OUT}/equivalence/bisect.png", caption="captions/heap_shortcuts.rst", category="Equivalence"),
+        figure=captioned(f"{OUT}/equivalence/bisect.png", "Equivalence"),
+        caption=caption_of(f"{OUT}/equivalence/bisect.png"),
     input:
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{SWEEP_CASE}/seed{{seed}}.json",
                variant=["reference", *BISECT_VARIANTS], seed=EQUIVALENCE_SEEDS),
@@ -105,6 +113,8 @@ rule equivalence_bisect:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --variants {BISECT_VARIANTS} --cases {SWEEP_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
+        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
 
 
 rule equivalence_sweeps:
@@ -112,7 +122,8 @@ rule equivalence_sweeps:
     output:
         table=f"{OUT}/equivalence/sweeps.csv",
         limits=f"{OUT}/equivalence/sweep_limits.csv",
-        figure=report(f"{OUT}/equivalence/sweeps.png", caption="captions/sweeps.rst", category="Equivalence"),
+        figure=captioned(f"{OUT}/equivalence/sweeps.png", "Equivalence"),
+        caption=caption_of(f"{OUT}/equivalence/sweeps.png"),
     input:
         expand(f"{OUT}/equivalence/heaps/reference/{SWEEP_CASE}/seed{{seed}}.json", seed=EQUIVALENCE_SEEDS),
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{SWEEP_CASE}/seed{{seed}}.json", variant=SWEEP_VARIANTS, seed=SWEEP_SEEDS),
@@ -124,6 +135,8 @@ rule equivalence_sweeps:
     shell:
         "{PYTHON} -m post.equivalence_study sweeps --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/sweeps.rst"
+        " --table limits={output.limits} --out {output.caption} >> {log} 2>&1"
 
 
 rule equivalence_pair_rules:
@@ -131,7 +144,8 @@ rule equivalence_pair_rules:
     output:
         table=f"{OUT}/equivalence/pair_rules.csv",
         cost=f"{OUT}/equivalence/pair_rules_cost.csv",
-        figure=report(f"{OUT}/equivalence/pair_rules.png", caption="captions/pair_rules.rst", category="Equivalence"),
+        figure=captioned(f"{OUT}/equivalence/pair_rules.png", "Equivalence"),
+        caption=caption_of(f"{OUT}/equivalence/pair_rules.png"),
     input:
         expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json", seed=EQUIVALENCE_SEEDS),
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{PAIR_RULE_CASE}/seed{{seed}}.json",
@@ -146,3 +160,5 @@ rule equivalence_pair_rules:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/pair_rules.rst"
+        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"

@@ -13,16 +13,23 @@ PARAMETRIC_KEYS = _parametric.by_key(PARAMETRIC_CONFIGS)
 PARAMETRIC_SEEDS = list(range(PARAMETRIC_SCALE["seeds"]))
 PARAMETRIC_RUNS = f"{OUT}/parametric/runs"
 PARAMETRIC_TABLES = ["table3", "density_friction", "stiffness_check", "claims", "heaps"]
+# each figure and its caption template (rules/captions/); every caption reads every table
 PARAMETRIC_FIGURES = {
-    "table3": "captions/parametric_table3.rst",
-    "density_friction": "captions/parametric_density_friction.rst",
-    "stiffness_check": "captions/parametric_stiffness_check.rst",
-    "heaps": "captions/parametric_heaps.rst",
+    "table3": "parametric_table3.rst",
+    "density_friction": "parametric_density_friction.rst",
+    "stiffness_check": "parametric_stiffness_check.rst",
+    "heaps": "parametric_heaps.rst",
 }
+PARAMETRIC_CAPTION_COMMANDS = " && ".join(
+    f"{PYTHON} -m post.captions caption --template {CAPTIONS}/{template}"
+    + "".join(f" --table {t}={OUT}/parametric/{t}.csv" for t in PARAMETRIC_TABLES)
+    + f" --out {caption_of(f'{OUT}/parametric/{name}.png')}"
+    for name, template in PARAMETRIC_FIGURES.items())
 
 
 def parametric_outputs():
-    return [f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES]
+    return [*(f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES), *report_tables("parametric"),
+            *(caption_of(f"{OUT}/parametric/{name}.png") for name in PARAMETRIC_FIGURES)]
 
 
 rule parametric_heap:
@@ -59,8 +66,8 @@ rule parametric_summary:
     """Cs per configuration (mean over seeds, 95 % interval), the paper's claims tested, Figures 15-16."""
     output:
         [f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES],
-        [report(f"{OUT}/parametric/{name}.png", caption=caption, category="Parametric")
-         for name, caption in PARAMETRIC_FIGURES.items()],
+        [captioned(f"{OUT}/parametric/{name}.png", "Parametric") for name in PARAMETRIC_FIGURES],
+        [caption_of(f"{OUT}/parametric/{name}.png") for name in PARAMETRIC_FIGURES],
     input:
         expand(f"{OUT}/parametric/heaps/{{key}}/seed{{seed}}.json", key=sorted(PARAMETRIC_KEYS), seed=PARAMETRIC_SEEDS),
     params:
@@ -71,3 +78,4 @@ rule parametric_summary:
     shell:
         "{PYTHON} -m post.parametric_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --outdir {OUT}/parametric > {log} 2>&1"
+        " && ( {PARAMETRIC_CAPTION_COMMANDS} ) >> {log} 2>&1"

@@ -28,7 +28,8 @@ def repose_case(case_id):
 
 def repose_outputs():
     return [f"{OUT}/repose/summary.csv", f"{OUT}/repose/method_differences.csv", f"{OUT}/repose/angles.png",
-            f"{OUT}/repose/angle_vs_particles.csv"]
+            f"{OUT}/repose/angle_vs_particles.csv", *report_tables("repose"),
+            caption_of(f"{OUT}/repose/angles.png"), caption_of(f"{OUT}/repose/angle_vs_particles.png")]
 
 
 def calibrations_for(case_id):
@@ -100,7 +101,8 @@ rule repose_summary:
     output:
         summary=f"{OUT}/repose/summary.csv",
         methods=f"{OUT}/repose/method_differences.csv",
-        figure=report(f"{OUT}/repose/angles.png", caption="captions/repose_angles.rst", category="Repose"),
+        figure=captioned(f"{OUT}/repose/angles.png", "Repose"),
+        caption=caption_of(f"{OUT}/repose/angles.png"),
     input:
         heaps=expand(f"{OUT}/repose/heaps/{{case}}/seed{{seed}}.json", case=REPOSE_CASES, seed=REPOSE_SEEDS),
         calibration=expand(f"{OUT}/repose/calibration/{{case}}.json", case=CALIBRATED_CASES),
@@ -113,13 +115,16 @@ rule repose_summary:
     shell:
         "{PYTHON} -m post.repose_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --methods {output.methods} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/repose_angles.rst"
+        " --table summary={output.summary} --out {output.caption} >> {log} 2>&1"
 
 
 rule repose_size_study:
     """Angle of repose against particle count: the evidence for the scales' particle counts."""
     output:
         table=f"{OUT}/repose/angle_vs_particles.csv",
-        figure=report(f"{OUT}/repose/angle_vs_particles.png", caption="captions/angle_vs_particles.rst", category="Repose"),
+        figure=captioned(f"{OUT}/repose/angle_vs_particles.png", "Repose"),
+        caption=caption_of(f"{OUT}/repose/angle_vs_particles.png"),
     input:
         "templates/heap.in.j2",
         "templates/_contact.j2",
@@ -140,3 +145,5 @@ rule repose_size_study:
     shell:
         "{PYTHON} -m post.repose_study size --root {BASEDIR} --scale {SCALE} --restitution {input.restitution}"
         " --runs {SIZE_STUDY_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/angle_vs_particles.rst"
+        " --table size={output.table} --out {output.caption} >> {log} 2>&1"

@@ -28,6 +28,10 @@ def restitution_outputs():
         f"{OUT}/restitution/alpha_vs_zeta.png",
         f"{OUT}/restitution/rebound_heights.png",
         f"{OUT}/restitution/wall_reading.csv",
+        *report_tables("restitution"),
+        # requested, so that a run made before captions were written makes them
+        caption_of(f"{OUT}/restitution/alpha_vs_zeta.png"),
+        caption_of(f"{OUT}/restitution/rebound_heights.png"),
     ]
 
 
@@ -86,16 +90,10 @@ rule restitution_summary:
         sweep=f"{OUT}/restitution/alpha_vs_zeta.csv",
         calibration=f"{OUT}/restitution/calibration.csv",
         consistency=f"{OUT}/restitution/damping_consistency.csv",
-        figure5=report(
-            f"{OUT}/restitution/alpha_vs_zeta.png",
-            caption="captions/alpha_vs_zeta.rst",
-            category="Restitution",
-        ),
-        figure4=report(
-            f"{OUT}/restitution/rebound_heights.png",
-            caption="captions/rebound_heights.rst",
-            category="Restitution",
-        ),
+        figure5=captioned(f"{OUT}/restitution/alpha_vs_zeta.png", "Restitution"),
+        figure4=captioned(f"{OUT}/restitution/rebound_heights.png", "Restitution"),
+        caption5=caption_of(f"{OUT}/restitution/alpha_vs_zeta.png"),
+        caption4=caption_of(f"{OUT}/restitution/rebound_heights.png"),
     input:
         sweep=expand(f"{OUT}/restitution/sweep/{{series}}.csv", series=SWEEP_SERIES),
         calibration=[f"{OUT}/restitution/calibration/{c}-{m}.csv" for c, m in CALIBRATION_JOBS],
@@ -107,6 +105,10 @@ rule restitution_summary:
     shell:
         "{PYTHON} -m post.restitution_study summarize --root {BASEDIR} --scale {SCALE} --sweep {input.sweep}"
         " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/alpha_vs_zeta.rst"
+        " --table sweep={output.sweep} --out {output.caption5} >> {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/rebound_heights.rst"
+        " --table calibration={output.calibration} --out {output.caption4} >> {log} 2>&1"
 
 
 rule restitution_wall_reading:

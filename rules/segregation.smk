@@ -8,7 +8,8 @@ SEGREGATION_SEEDS = list(range(TABLES["scale"]["segregation"]["seeds"]))
 
 
 def segregation_outputs():
-    return [f"{OUT}/segregation/summary.csv", f"{OUT}/segregation/fractions.png"]
+    return [f"{OUT}/segregation/summary.csv", f"{OUT}/segregation/fractions.png", *report_tables("segregation"),
+            caption_of(f"{OUT}/segregation/fractions.png")]
 
 
 rule segregation_analyse:
@@ -36,7 +37,8 @@ rule segregation_summary:
     output:
         rows=f"{OUT}/segregation/summary.csv",
         stats=f"{OUT}/segregation/summary_stats.csv",
-        figure=report(f"{OUT}/segregation/fractions.png", caption="captions/segregation_fractions.rst", category="Segregation"),
+        figure=captioned(f"{OUT}/segregation/fractions.png", "Segregation"),
+        caption=caption_of(f"{OUT}/segregation/fractions.png"),
     input:
         expand(f"{OUT}/segregation/heaps/{SEGREGATION_CASE}/seed{{seed}}.json", seed=SEGREGATION_SEEDS),
     params:
@@ -46,3 +48,6 @@ rule segregation_summary:
     shell:
         "{PYTHON} -m post.segregation_study summarize --root {BASEDIR} --scale {SCALE} --analyses {input}"
         " --out {output.rows} --stats {output.stats} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/segregation_fractions.rst"
+        " --table stats={output.stats} --table paper={BASEDIR}/decks/measured/segregation.yaml"
+        " --out {output.caption} >> {log} 2>&1"

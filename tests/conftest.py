@@ -29,25 +29,45 @@ def copy_project(dest: Path) -> Path:
     return dest
 
 
-def report_gaps(work: Path, targets: list[str], studies: list[str], scale: str = "smoke") -> tuple[list[str], list[str]]:
-    """Build ``snakemake --report`` of ``targets`` in ``work``; return (figures, gaps): every figure
-    (png, gif) the run wrote under ``results/<scale>/<study>`` outside per-heap ``runs`` directories,
-    and those the report lacks or holds without a caption."""
+def report_entries(work: Path, targets: list[str], scale: str = "smoke") -> dict:
+    """Build ``snakemake --report`` of ``targets`` in ``work``; its entries, path -> {"caption": html, ...}."""
     report = work / "report-check.html"
     proc = subprocess.run([sys.executable, "-m", "snakemake", "--report", str(report), *targets,
                            "--config", f"scale={scale}"], cwd=work, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return report_results(report)
+
+
+def report_results(report: Path) -> dict:
+    """The entries of a built report: path -> {"caption": html, ...}."""
     html = report.read_text(errors="replace")
     # the report embeds its entries as a JS object literal: results = {"<path>": {..., "caption": ...}}
     start = html.find("results = {")
     assert start >= 0, "no results in the report"
     results, _ = json.JSONDecoder().raw_decode(html, start + len("results = "))
-    figures = sorted(p.relative_to(work).as_posix() for study in studies
-                     for p in (work / "results" / scale / study).rglob("*")
-                     if p.suffix in (".png", ".gif") and "runs" not in p.relative_to(work).parts)
-    gaps = [f"{f}: not in the report" if f not in results else f"{f}: no caption"
-            for f in figures if f not in results or not str(results[f].get("caption") or "").strip()]
-    return figures, gaps
+    return results
+
+
+def report_gaps(work: Path, targets: list[str], studies: list[str], scale: str = "smoke") -> tuple[list[str], list[str]]:
+    """Build ``snakemake --report`` of ``targets`` in ``work``; return (items, gaps): every figure
+    (png, gif) and summary-table page (html) the run wrote under ``results/<scale>/<study>`` outside
+    per-heap ``runs`` directories, and those the report lacks, holds without a caption, or holds
+    without this run's numbers where the rule wrote a caption beside the figure (``*.caption.rst``)."""
+    results = report_entries(work, targets, scale)
+    items = sorted(p.relative_to(work).as_posix() for study in studies
+                   for p in (work / "results" / scale / study).rglob("*")
+                   if p.suffix in (".png", ".gif", ".html") and "runs" not in p.relative_to(work).parts)
+    gaps = []
+    for item in items:
+        caption = str((results.get(item) or {}).get("caption") or "")
+        if item not in results:
+            gaps.append(f"{item}: not in the report")
+        elif not caption.strip():
+            gaps.append(f"{item}: no caption")
+        elif (item.endswith((".png", ".gif")) and (work / item).with_suffix(".caption.rst").exists()
+              and "This run" not in caption):
+            gaps.append(f"{item}: the caption lacks this run's numbers")
+    return items, gaps
 
 
 def pytest_collection_modifyitems(config, items):

@@ -19,7 +19,7 @@ import cv2
 import pytest
 import yaml
 
-from tests.conftest import copy_project
+from tests.conftest import copy_project, report_results
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -93,6 +93,11 @@ def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html)
                     "captions/diagnosis_heldout.rst"):
         first_words = " ".join((work / "rules" / caption).read_text().split()[:2])
         assert first_words in html, caption
+    # this run's headline: the named cause and the held-out gain, read here from diagnosis.json
+    d = json.loads(next((work / "results" / "smoke" / "diagnosis").glob("*/diagnosis.json")).read_text())
+    captions = " ".join(str(entry.get("caption")) for entry in report_results(report).values()).replace("\n", " ")
+    assert f"named cause <strong>{d['named_cause']}</strong>" in captions
+    assert f"gain {d['gain']['ratio']:.2f}" in captions
 
 
 def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):

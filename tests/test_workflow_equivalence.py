@@ -17,7 +17,7 @@ from scipy import stats as sps
 
 from post import config, repose_study
 from post.equivalence_study import OBSERVABLES
-from tests.conftest import copy_project
+from tests.conftest import copy_project, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -134,3 +134,22 @@ def test_bisect_tests_each_physical_shortcut_alone(smoke_run):
     assert set(table["case"]) == {tables["equivalence"]["sweeps"]["case"]}
     accepted = table.groupby("variant")["shortcuts_accepted"].first()
     assert (accepted == table.groupby("variant")["verdict"].agg(lambda v: (v == "equivalent").all())).all()
+
+
+def test_the_report_holds_every_equivalence_figure_and_table_with_this_runs_numbers(smoke_run):
+    figures, gaps = report_gaps(smoke_run, ["equivalence"], ["equivalence"])
+    names = {f.rsplit("/", 1)[-1] for f in figures}
+    assert {"heap_shortcuts.png", "bisect.png", "sweeps.png", "heap_shortcuts.html", "sweep_limits.html"} <= names
+    assert gaps == []
+    entries = report_entries(smoke_run, ["equivalence"])
+    out = smoke_run / "results" / "smoke" / "equivalence"
+    caption = entries["results/smoke/equivalence/sweeps.png"]["caption"]
+    for _, row in pd.read_csv(out / "sweep_limits.csv").iterrows():
+        trend = row["last_value_that_holds_trend"]
+        expected = "none" if pd.isna(trend) else f"{trend:.3g}"
+        assert f"by the trend\n{expected}" in caption or f"by the trend {expected}" in caption, caption
+    caption = entries["results/smoke/equivalence/heap_shortcuts.png"]["caption"]
+    tests = pd.read_csv(out / "heap_shortcuts.csv")
+    for _, row in tests.iterrows():
+        assert f"{row['variant']}, {row['case']}, {row['observable']}: <strong>{row['verdict']}</strong>" in caption
+

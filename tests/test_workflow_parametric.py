@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import copy_project, report_gaps
+from tests.conftest import copy_project, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -30,6 +30,9 @@ density_friction:
 """
 
 
+REPORT_PAGES = [f"results/smoke/parametric/{name}.html" for name in ("table3", "claims", "stiffness_check")]
+
+
 def snakemake(work, *args, timeout=1200):
     return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args, "--config", "scale=smoke"],
                           cwd=work, capture_output=True, text=True, timeout=timeout)
@@ -39,7 +42,7 @@ def snakemake(work, *args, timeout=1200):
 def smoke_run(tmp_path_factory):
     work = copy_project(tmp_path_factory.mktemp("parametric"))
     (work / "decks" / "parametric.yaml").write_text(TWO_CASES)
-    proc = snakemake(work, "results/smoke/parametric/table3.csv")
+    proc = snakemake(work, "results/smoke/parametric/table3.csv", *REPORT_PAGES)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return work
 
@@ -61,9 +64,17 @@ def test_outputs_have_the_columns_and_intervals(smoke_run):
 
 def test_the_report_holds_every_parametric_figure_with_its_caption(smoke_run):
     # before the tests below edit the table
-    figures, gaps = report_gaps(smoke_run, ["results/smoke/parametric/table3.csv"], ["parametric"])
-    assert {"table3.png", "density_friction.png", "stiffness_check.png"} <= {f.rsplit("/", 1)[-1] for f in figures}
+    targets = ["results/smoke/parametric/table3.csv", *REPORT_PAGES]
+    figures, gaps = report_gaps(smoke_run, targets, ["parametric"])
+    assert {"table3.png", "density_friction.png", "stiffness_check.png", "claims.html"} <= {f.rsplit("/", 1)[-1] for f in figures}
     assert gaps == []
+    entries = report_entries(smoke_run, targets)
+    caption = entries["results/smoke/parametric/table3.png"]["caption"]
+    for _, row in pd.read_csv(smoke_run / "results" / "smoke" / "parametric" / "table3.csv").iterrows():
+        assert f"{row['case']} (differs in {row['differs_in']}): {row['Cs_mean']:.3f} ± {row['Cs_ci95']:.3f}" in caption
+    # the smoke scale runs no stiffness check: the caption and the table's page say so
+    assert "the scale runs no stiffness check" in entries["results/smoke/parametric/stiffness_check.png"]["caption"]
+    assert "no rows" in (smoke_run / "results" / "smoke" / "parametric" / "stiffness_check.html").read_text()
 
 
 def test_identical_configurations_run_once(smoke_run):

@@ -13,12 +13,15 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import copy_project, report_gaps
+from tests.conftest import copy_project, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
 SMOKE_TARGETS = ["results/smoke/repose/summary.csv", "results/smoke/segregation/summary.csv",
-                 "results/smoke/repose/animations/mixture.gif"]
+                 "results/smoke/repose/animations/mixture.gif",
+                 # the summary tables as pages of the report
+                 "results/smoke/repose/summary.html", "results/smoke/repose/method_differences.html",
+                 "results/smoke/segregation/summary_stats.html"]
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, root):
@@ -107,4 +110,25 @@ def test_the_report_holds_every_figure_the_run_wrote_with_its_caption(smoke_run)
     figures, gaps = report_gaps(work, SMOKE_TARGETS, ["repose", "segregation"])
     assert any("segregation/images" in f for f in figures) and any(f.endswith("angles.png") for f in figures)
     assert any(f.endswith(".gif") for f in figures)
+    assert {"summary.html", "method_differences.html", "summary_stats.html"} <= {f.rsplit("/", 1)[-1] for f in figures}
     assert gaps == []
+
+
+def test_the_captions_carry_this_runs_numbers(smoke_run):
+    # the numbers are read here from the summary tables, independently of the caption templates
+    work = smoke_run.parent.parent.parent
+    entries = report_entries(work, SMOKE_TARGETS)
+    angles = entries["results/smoke/repose/angles.png"]["caption"]
+    summary = pd.read_csv(smoke_run / "summary.csv").set_index("case")
+    sloped = summary[summary["n_no_slope"] < summary["n_seeds"]]
+    assert len(sloped) > 0
+    for case, row in sloped.iterrows():
+        assert f"{row['angle_lab_deg']:.1f} ± {row['angle_lab_ci95']:.1f}" in angles, (case, angles)
+    fractions = entries["results/smoke/segregation/fractions.png"]["caption"]
+    stats = pd.read_csv(smoke_run.parent / "segregation" / "summary_stats.csv")
+    for _, row in stats.iterrows():
+        assert f"{row['method']} ({row['n_seeds']} heaps)" in fractions
+        assert f"Cs {row['Cs_mean']:.3f} ± {row['Cs_ci95']:.3f}" in fractions
+    assert "0.699" in fractions  # the paper's measured circle (decks/measured/segregation.yaml: 0.6986)
+    page = (smoke_run / "summary.html").read_text()
+    assert page.count("<tr>") == len(summary) + 1  # a header and one row per case

@@ -8,9 +8,12 @@ import pandas as pd
 import pytest
 
 from post import config, restitution
-from tests.conftest import copy_project, report_gaps
+from tests.conftest import copy_project, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
+
+REPORT_PAGES = ["results/smoke/restitution/calibration.html", "results/smoke/restitution/damping_consistency.html"]
+
 
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, root):
@@ -19,7 +22,7 @@ def smoke_run(tmp_path_factory, root):
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2",
          "results/smoke/restitution/calibration.csv", "results/smoke/restitution/alpha_vs_zeta.csv",
-         "--config", "scale=smoke"],
+         *REPORT_PAGES, "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=900,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -82,7 +85,12 @@ def test_figures_and_benchmarks_exist(smoke_run):
 
 
 def test_the_report_holds_every_restitution_figure_with_its_caption(smoke_run):
-    figures, gaps = report_gaps(smoke_run.parents[2], ["results/smoke/restitution/calibration.csv",
-                                                       "results/smoke/restitution/alpha_vs_zeta.csv"], ["restitution"])
-    assert {"alpha_vs_zeta.png", "rebound_heights.png"} <= {f.rsplit("/", 1)[-1] for f in figures}
+    targets = ["results/smoke/restitution/calibration.csv", "results/smoke/restitution/alpha_vs_zeta.csv", *REPORT_PAGES]
+    figures, gaps = report_gaps(smoke_run.parents[2], targets, ["restitution"])
+    assert {"alpha_vs_zeta.png", "rebound_heights.png", "calibration.html"} <= {f.rsplit("/", 1)[-1] for f in figures}
     assert gaps == []
+    # this run's numbers, read here from the calibration table
+    caption = report_entries(smoke_run.parents[2], targets)["results/smoke/restitution/rebound_heights.png"]["caption"]
+    for _, row in pd.read_csv(smoke_run / "calibration.csv").iterrows():
+        assert f"{row['material']}, {row['mapping']} mapping: input e {row['e_input']:.3f}" in caption
+        assert f"zeta_from_rebound {row['zeta_from_rebound']:.3f}" in caption
