@@ -87,6 +87,8 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     require_known(eq_path, "sweeps", "sweeps.case", sweep_case, tables["equivalence"]["cases"])
     require_known(eq_path, "pair_rules", "pair_rules.case", tables["equivalence"]["pair_rules"]["case"],
                   tables["equivalence"]["cases"])
+    for i, case in enumerate(tables["equivalence"]["powered"]["cases"]):
+        require_known(eq_path, "powered", f"powered.cases.{i}", case, tables["equivalence"]["cases"])
     eq_scale = tables["scale"]["equivalence"]
     if eq_scale["sweep_seeds"] > eq_scale["seeds"]:
         raise TableError(f"{scale_path}: field 'equivalence.sweep_seeds': {eq_scale['sweep_seeds']} exceeds "

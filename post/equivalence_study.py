@@ -60,6 +60,13 @@ def bisect_variants(tables: dict) -> list[str]:
     return [sweep_variant(setting, value) for setting, value in tables["equivalence"]["bisect"].items()]
 
 
+def powered_variant(tables: dict) -> str:
+    """The variant of ``decks/equivalence.yaml``'s ``powered`` test (its one setting)."""
+    spec = tables["equivalence"]["powered"]
+    (setting, value), = ((k, v) for k, v in spec.items() if k != "cases")
+    return sweep_variant(setting, value)
+
+
 def procedure(tables: dict, variant: str) -> dict:
     """The heap block of one variant: the repose table's (``shortcut``), the reference's, or the
     reference with one setting swept (``rayleigh_fraction-0.3``, ``youngs_modulus_cap-3e+05``)."""
@@ -200,6 +207,32 @@ def summarize(tables: dict, heap_jsons: list[str], variants: list[str] = ("short
     table = pd.DataFrame(rows)
     table["shortcuts_accepted"] = table.groupby("variant")["verdict"].transform(lambda v: bool((v == "equivalent").all()))
     return table, pd.DataFrame(cost)
+
+
+def power_table(pilots: dict[str, pd.DataFrame], pairs: list[int], alpha: float, target: float) -> pd.DataFrame:
+    """The power of the paired TOST at each number of ``pairs`` for every tested observable of the
+    ``pilots`` (name -> a ``summarize`` table): the pilot's paired spread taken as the truth, at a
+    true difference of 0 and at the pilot's mean difference. ``pairs_for_target``: the fewest of
+    ``pairs`` whose power at 0 reaches ``target`` (empty when none does).
+
+    A planning table: the pilot's spread is itself an estimate from few pairs. Observables whose
+    pilot differences have no spread (a count that is 0 in every heap) have no row."""
+    rows = []
+    for pilot, table in pilots.items():
+        for _, test in table.iterrows():
+            sd, margin = test.get("sd_difference"), test["margin"]
+            if not (np.isfinite(sd) and sd > 0):
+                continue
+            powers = {n: stats.tost_power(sd, margin, n, alpha) for n in pairs}
+            enough = [n for n in pairs if powers[n] >= target]
+            for n in pairs:
+                rows.append({"pilot": pilot, "variant": test["variant"], "case": test["case"],
+                             "observable": test["observable"], "pilot_pairs": int(test["n_pairs"]),
+                             "pilot_sd": sd, "pilot_mean": test["mean_difference"], "margin": margin,
+                             "pairs": n, "power_at_zero": powers[n],
+                             "power_at_pilot_mean": stats.tost_power(sd, margin, n, alpha, test["mean_difference"]),
+                             "target": target, "pairs_for_target": enough[0] if enough else None})
+    return pd.DataFrame(rows)
 
 
 def summarize_sweeps(tables: dict, heap_jsons: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -393,6 +426,13 @@ def main(argv: list[str] | None = None) -> int:
     s.add_argument("--figure", required=True)
     s.add_argument("--variants", nargs="+", default=["shortcut"])
     s.add_argument("--cases", nargs="*", default=None)
+    q = sub.add_parser("power", help="the paired TOST's power against the number of pairs, from pilot tables")
+    q.add_argument("--scale", default="default")
+    q.add_argument("--root", default=".")
+    q.add_argument("--out", required=True)
+    q.add_argument("--pilot", nargs="+", required=True, metavar="NAME=CSV")
+    q.add_argument("--pairs", nargs="+", type=int, default=[6, 8, 10, 12, 15, 18, 21, 24, 30])
+    q.add_argument("--target", type=float, default=0.8)
     w = sub.add_parser("sweeps")
     w.add_argument("--scale", default="default")
     w.add_argument("--root", default=".")
@@ -406,6 +446,12 @@ def main(argv: list[str] | None = None) -> int:
         if args.step == "heap":
             restitution = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
             write_json(run_variant(tables, args.variant, args.case, args.seed, restitution, Path(args.runs)), args.out)
+        elif args.step == "power":
+            pilots = {}
+            for item in args.pilot:
+                name, _, path = item.partition("=")
+                pilots[name] = pd.read_csv(path)
+            write_csv(power_table(pilots, args.pairs, tables["equivalence"]["alpha"], args.target), args.out)
         elif args.step == "sweeps":
             table, limits = summarize_sweeps(tables, args.heaps)
             plot_sweeps(table, Path(args.figure))

@@ -112,6 +112,37 @@ def tost_paired(a, b, margin: float, alpha: float = 0.05) -> Equivalence:
                        resolved_below=max(abs(low), abs(high)))
 
 
+def tost_power(sd: float, margin: float, n: int, alpha: float = 0.05, true_difference: float = 0.0) -> float:
+    """Probability that ``tost_paired`` on ``n`` pairs declares equivalence within ``+-margin``
+    when the paired differences are normal with mean ``true_difference`` and spread ``sd``.
+
+    Exact for normal differences: given the sample spread s, equivalence needs the mean inside
+    ``+-(margin - t s / sqrt(n))``; that probability is integrated over s^2 ~ sd^2 chi2(n-1)/(n-1).
+    Raises ``ValueError`` on fewer than two pairs or a non-positive sd or margin.
+    """
+    from scipy import integrate
+
+    if n < 2:
+        raise ValueError(f"a paired test needs two pairs, got {n}")
+    if not (sd > 0 and margin > 0):
+        raise ValueError(f"the spread and the margin must be positive, got sd={sd}, margin={margin}")
+    t = stats.t.ppf(1.0 - alpha, n - 1)
+    se = sd / math.sqrt(n)
+    df = n - 1
+
+    def given_chi2(q: float) -> float:
+        half = margin - t * sd * math.sqrt(q / df) / math.sqrt(n)
+        if half <= 0:
+            return 0.0
+        inside = stats.norm.cdf((half - true_difference) / se) - stats.norm.cdf((-half - true_difference) / se)
+        return inside * stats.chi2.pdf(q, df)
+
+    # the integrand vanishes where the interval alone is wider than the margins
+    q_max = df * (margin * math.sqrt(n) / (t * sd)) ** 2
+    value, _ = integrate.quad(given_chi2, 0.0, q_max, limit=200)
+    return float(min(max(value, 0.0), 1.0))
+
+
 def paired_ratio(a, b) -> tuple[float, float, float]:
     """Geometric mean of the per-pair ratios ``b / a`` and its 95 % interval (t on the logs)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)

@@ -3,7 +3,7 @@ import os
 import sys
 
 from post.config import TableError, load_tables
-from post.equivalence_study import bisect_variants, pair_rule_variants, sweep_variants
+from post.equivalence_study import bisect_variants, pair_rule_variants, powered_variant, sweep_variants
 
 SCALE = config.get("scale", "default")
 try:

@@ -11,12 +11,16 @@ SWEEP_VARIANTS = [name for name, _, _ in sweep_variants(TABLES)]
 BISECT_VARIANTS = bisect_variants(TABLES)
 PAIR_RULE_CASE = EQUIVALENCE["pair_rules"]["case"]
 PAIR_RULE_VARIANTS = pair_rule_variants(TABLES)
+POWERED_VARIANT = powered_variant(TABLES)
+POWERED_CASES = EQUIVALENCE["powered"]["cases"]
+POWERED_SEEDS = list(range(TABLES["scale"]["equivalence"]["powered_seeds"]))
 
 
 def equivalence_outputs():
     return [f"{OUT}/equivalence/heap_shortcuts.csv", f"{OUT}/equivalence/heap_shortcuts.png",
             f"{OUT}/equivalence/bisect.csv", f"{OUT}/equivalence/sweep_limits.csv", f"{OUT}/equivalence/sweeps.png",
-            *report_tables("equivalence", ["heap_shortcuts", "heap_shortcuts_cost", "bisect", "sweep_limits"]),
+            f"{OUT}/equivalence/power.csv",
+            *report_tables("equivalence", ["heap_shortcuts", "heap_shortcuts_cost", "bisect", "sweep_limits", "power"]),
             *(caption_of(f"{OUT}/equivalence/{name}.png") for name in ("heap_shortcuts", "bisect", "sweeps"))]
 
 
@@ -35,6 +39,16 @@ rule pair_rules:
         f"{OUT}/equivalence/pair_rules.png",
         report_tables("equivalence", ["pair_rules", "pair_rules_cost"]),
         caption_of(f"{OUT}/equivalence/pair_rules.png"),
+
+
+# One shortcut with the pairs power.csv asks for (decks/equivalence.yaml, powered):
+# `snakemake --cores 2 powered` (about 1 h at the default scale for the mixture's 18 pairs, the
+# equivalence target's 6 reused).
+rule powered:
+    input:
+        f"{OUT}/equivalence/powered.csv",
+        caption_of(f"{OUT}/equivalence/powered.png"),
+        report_tables("equivalence", ["powered", "powered_cost"]),
 
 
 rule equivalence_heap:
@@ -162,3 +176,42 @@ rule equivalence_pair_rules:
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         " && {PYTHON} -m post.captions caption --template {CAPTIONS}/pair_rules.rst"
         " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+
+
+rule equivalence_power:
+    """The paired test's power against the number of pairs, from the pilots' spreads."""
+    output:
+        f"{OUT}/equivalence/power.csv",
+    input:
+        bisect=f"{OUT}/equivalence/bisect.csv",
+        shortcut=f"{OUT}/equivalence/heap_shortcuts.csv",
+    log:
+        f"{OUT}/logs/equivalence/power.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study power --root {BASEDIR} --scale {SCALE}"
+        " --pilot bisect={input.bisect} shortcut={input.shortcut} --out {output} > {log} 2>&1"
+
+
+rule equivalence_powered:
+    """decks/equivalence.yaml's powered shortcut against the reference on powered_seeds pairs."""
+    output:
+        table=f"{OUT}/equivalence/powered.csv",
+        cost=f"{OUT}/equivalence/powered_cost.csv",
+        figure=captioned(f"{OUT}/equivalence/powered.png", "Equivalence"),
+        caption=caption_of(f"{OUT}/equivalence/powered.png"),
+    input:
+        expand(f"{OUT}/equivalence/heaps/{{variant}}/{{case}}/seed{{seed}}.json",
+               variant=["reference", POWERED_VARIANT], case=POWERED_CASES, seed=POWERED_SEEDS),
+    params:
+        alpha=EQUIVALENCE["alpha"],
+        margins=EQUIVALENCE["margins"],
+        factor=TABLES["scale"]["equivalence"]["margin_factor"],
+    log:
+        f"{OUT}/logs/equivalence/powered.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --variants {POWERED_VARIANT} --cases {POWERED_CASES}"
+        " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
+        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
+        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+

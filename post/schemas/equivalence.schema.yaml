@@ -2,7 +2,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: decks/equivalence.yaml
 type: object
 additionalProperties: false
-required: [reference, bisect, cases, alpha, margins, sweeps, pair_rules]
+required: [reference, bisect, powered, cases, alpha, margins, sweeps, pair_rules]
 properties:
   reference:
     type: object
@@ -25,6 +25,17 @@ properties:
     properties:
       rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       youngs_modulus_cap: {type: number, exclusiveMinimum: 0}
+  powered:
+    type: object
+    description: one shortcut setting and the cases its powered paired test runs on
+    additionalProperties: false
+    required: [cases]
+    minProperties: 2
+    maxProperties: 2
+    properties:
+      rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      youngs_modulus_cap: {type: number, exclusiveMinimum: 0}
+      cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5}
   margins:

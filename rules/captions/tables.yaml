@@ -45,3 +45,13 @@ equivalence:
     Paired tests of the sand-rubber pair rules against the materials table's choice.
   pair_rules_cost: >-
     Paired cost ratios of the pair-rule heaps.
+  power: >-
+    The paired test's power against the number of pairs: per pilot (the bisection, the shortcut test),
+    variant, case and observable, the probability of declaring equivalence within the margin when the
+    true difference is 0 (and when it is the pilot's mean), the pilot's spread taken as the truth;
+    pairs_for_target: the fewest pairs reaching the target power.
+  powered: >-
+    The powered paired test of decks/equivalence.yaml's powered shortcut, on the scale's powered_seeds pairs.
+  powered_cost: >-
+    Paired cost ratios of the powered test's heaps.
+
