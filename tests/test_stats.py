@@ -290,3 +290,29 @@ def test_trend_equivalence_is_a_limit_under_the_line_not_model_free():
         y = [offsets[s] + math.sqrt(v) + rng.normal(0.0, 0.95) for s, v in zip(seeds, x)]
         held.append(stats.trend_equivalence(seeds, x, y, x_ref=0.0, margin=1.0).holds[0])
     assert np.mean(held) > 0.5
+
+
+@pytest.mark.parametrize("sd, margin, n, true_difference", [(1.28, 1.0, 6, 0.0), (1.28, 1.0, 18, 0.0),
+                                                           (1.28, 1.0, 18, 0.5), (0.5, 0.3, 10, 0.1)])
+def test_tost_power_matches_the_tests_own_rate_on_simulated_pairs(sd, margin, n, true_difference):
+    # the power computed by integration against the rate at which tost_paired itself declares
+    # equivalence on 4000 simulated paired samples (binomial 3-sigma band)
+    rng = np.random.default_rng(7)
+    hits = sum(stats.tost_paired(np.zeros(n), rng.normal(true_difference, sd, n), margin).verdict == "equivalent"
+               for _ in range(4000))
+    power = stats.tost_power(sd, margin, n, 0.05, true_difference)
+    assert abs(hits / 4000 - power) < 3 * math.sqrt(power * (1 - power) / 4000) + 0.005
+
+
+def test_tost_power_grows_with_pairs_and_falls_with_spread():
+    powers = [stats.tost_power(1.0, 1.0, n) for n in (4, 8, 16, 32)]
+    assert powers == sorted(powers) and powers[-1] > 0.99
+    assert stats.tost_power(3.0, 1.0, 8) < stats.tost_power(1.0, 1.0, 8)
+    # at a true difference on the margin the test declares equivalence at most alpha of the time
+    assert stats.tost_power(1.0, 1.0, 30, true_difference=1.0) <= 0.05 + 1e-6
+
+
+@pytest.mark.parametrize("sd, margin, n", [(1.0, 1.0, 1), (0.0, 1.0, 6), (1.0, 0.0, 6), (-1.0, 1.0, 6)])
+def test_tost_power_refuses_degenerate_designs(sd, margin, n):
+    with pytest.raises(ValueError):
+        stats.tost_power(sd, margin, n)

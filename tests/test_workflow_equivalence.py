@@ -153,3 +153,28 @@ def test_the_report_holds_every_equivalence_figure_and_table_with_this_runs_numb
     for _, row in tests.iterrows():
         assert f"{row['variant']}, {row['case']}, {row['observable']}: <strong>{row['verdict']}</strong>" in caption
 
+
+
+def test_the_power_table_plans_the_pairs_from_the_pilots(smoke_run):
+    power = pd.read_csv(smoke_run / "results" / "smoke" / "equivalence" / "power.csv")
+    assert set(power["pilot"]) == {"bisect", "shortcut"}
+    for _, rows in power.groupby(["pilot", "variant", "case", "observable"]):
+        assert rows["power_at_zero"].is_monotonic_increasing  # more pairs, more power
+        enough = rows[rows["power_at_zero"] >= rows["target"]]
+        expected = enough["pairs"].min() if len(enough) else np.nan
+        assert (rows["pairs_for_target"].fillna(-1) == (-1 if np.isnan(expected) else expected)).all()
+
+
+def test_the_powered_test_reuses_the_bisections_heaps(smoke_run):
+    # at the smoke scale the powered test's pairs are the bisection's: no new heap runs
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "powered", "--config", "scale=smoke"],
+                          cwd=smoke_run, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert "equivalence_heap" not in proc.stdout + proc.stderr
+    out = smoke_run / "results" / "smoke" / "equivalence"
+    powered, bisect = pd.read_csv(out / "powered.csv"), pd.read_csv(out / "bisect.csv")
+    assert set(powered["variant"]) == {"rayleigh_fraction-0.2"} and set(powered["case"]) == {"mixture"}
+    same = bisect[bisect["variant"] == "rayleigh_fraction-0.2"].set_index("observable")
+    for _, row in powered.iterrows():
+        assert row["verdict"] == same.loc[row["observable"], "verdict"]
+    assert "This run" in (out / "powered.caption.rst").read_text()
