@@ -400,8 +400,9 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     several = tested["variant"].nunique() > 1
     ax.set_yticks(y, [f"{r.variant + ', ' if several else ''}{r.case}: {r.observable} (margin {r.margin:g})"
                       for r in tested.itertuples()], fontsize=8)
-    ax.set(xlabel="variant - reference, in units of the margin (90 % interval)",
-           title="Heap shortcuts: paired equivalence (grey: the margins)")
+    pairs = "/".join(str(n) for n in sorted(set(tested["n_pairs"].astype(int))))
+    ax.set_xlabel("variant - reference, in margins (90 % interval; grey: inside)", fontsize=9)
+    ax.set_title(f"{', '.join(tested['variant'].unique())}: paired equivalence, {pairs} pairs", fontsize=10)
     fig.savefig(path, dpi=150)
     plt.close(fig)
 
