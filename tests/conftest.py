@@ -64,6 +64,8 @@ def report_gaps(work: Path, targets: list[str], studies: list[str], scale: str =
             gaps.append(f"{item}: not in the report")
         elif not caption.strip():
             gaps.append(f"{item}: no caption")
+        elif "System Message" in caption:
+            gaps.append(f"{item}: the caption is not valid reStructuredText (a docutils error in the page)")
         elif (item.endswith((".png", ".gif")) and (work / item).with_suffix(".caption.rst").exists()
               and "This run" not in caption):
             gaps.append(f"{item}: the caption lacks this run's numbers")

@@ -77,15 +77,15 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
 
 @pytest.fixture(scope="module")
 def report_html(diagnosed, tmp_path_factory):
-    work, (_, _, measured), _ = diagnosed
+    work, (d, _, measured), _ = diagnosed
     report = tmp_path_factory.mktemp("report") / "report.html"
     proc = snakemake(work, "--report", str(report), "diagnose", "--config", "scale=smoke", f"measured={measured}")
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
-    return work, report
+    return work, report, d
 
 
 def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html):
-    work, report = report_html
+    work, report, d = report_html
     html = report.read_text(errors="replace")
     for figure in ("residuals.png", "candidates.png", "heldout.png"):
         assert figure in html
@@ -93,15 +93,16 @@ def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html)
                     "captions/diagnosis_heldout.rst"):
         first_words = " ".join((work / "rules" / caption).read_text().split()[:2])
         assert first_words in html, caption
-    # this run's headline: the named cause and the held-out gain, read here from diagnosis.json
-    d = json.loads(next((work / "results" / "smoke" / "diagnosis").glob("*/diagnosis.json")).read_text())
+    # this run's headline: the named cause and the held-out gain, read here from the dataset's
+    # diagnosis.json; and the captions are valid reStructuredText (no docutils error in the page)
     captions = " ".join(str(entry.get("caption")) for entry in report_results(report).values()).replace("\n", " ")
     assert f"named cause <strong>{d['named_cause']}</strong>" in captions
     assert f"gain {d['gain']['ratio']:.2f}" in captions
+    assert "System Message" not in captions
 
 
 def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
-    _, report = report_html
+    _, report, _ = report_html
     chromium = shutil.which("chromium")
     if chromium is None:
         pytest.skip("chromium not installed (bash setup.sh install adds it)")
