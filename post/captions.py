@@ -130,7 +130,7 @@ td:first-child, th:first-child {{ text-align: left; }}
 </style></head><body>
 <h3>{html.escape(title)}</h3>
 <p>{html.escape(description)}</p>
-<p>{len(frame)} rows, {len(frame.columns)} columns.</p>
+<p>{f"{len(frame)} rows, {len(frame.columns)} columns." if len(frame) else "no rows: this scale runs none of this table."}</p>
 <table>
 <tr>{head}</tr>
 {body}
@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         # a table with no rows at this scale (a check the scale leaves out) is a page saying so
         frame = (pd.read_csv(args.csv, dtype=str, keep_default_na=False) if args.csv.read_text().strip()
-                 else pd.DataFrame({"no rows": []}))
+                 else pd.DataFrame())
         args.out.write_text(html_table(frame, args.title, args.description))
     return 0
 

@@ -159,7 +159,7 @@ def test_the_power_table_plans_the_pairs_from_the_pilots(smoke_run):
     power = pd.read_csv(smoke_run / "results" / "smoke" / "equivalence" / "power.csv")
     assert set(power["pilot"]) == {"bisect", "shortcut"}
     for _, rows in power.groupby(["pilot", "variant", "case", "observable"]):
-        assert rows["power_at_zero"].is_monotonic_increasing  # more pairs, more power
+        assert (np.diff(rows["power_at_zero"]) > -1e-6).all()  # more pairs, more power (quadrature's rounding aside)
         enough = rows[rows["power_at_zero"] >= rows["target"]]
         expected = enough["pairs"].min() if len(enough) else np.nan
         assert (rows["pairs_for_target"].fillna(-1) == (-1 if np.isnan(expected) else expected)).all()
