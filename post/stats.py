@@ -117,7 +117,8 @@ def tost_power(sd: float, margin: float, n: int, alpha: float = 0.05, true_diffe
     when the paired differences are normal with mean ``true_difference`` and spread ``sd``.
 
     Exact for normal differences: given the sample spread s, equivalence needs the mean inside
-    ``+-(margin - t s / sqrt(n))``; that probability is integrated over s^2 ~ sd^2 chi2(n-1)/(n-1).
+    ``+-(margin - t s / sqrt(n))``; that probability is integrated over s^2 ~ sd^2 chi2(n-1)/(n-1)
+    (over the chi2 quantile, which quadrature handles wherever the distribution's mass lies).
     Raises ``ValueError`` on fewer than two pairs or a non-positive sd or margin.
     """
     from scipy import integrate
@@ -130,16 +131,18 @@ def tost_power(sd: float, margin: float, n: int, alpha: float = 0.05, true_diffe
     se = sd / math.sqrt(n)
     df = n - 1
 
-    def given_chi2(q: float) -> float:
+    def given_quantile(u: float) -> float:
+        # integrating over the chi2 quantile u keeps the integrand bounded on [0, 1] wherever its
+        # mass lies (over q itself, a narrow peak far inside a wide range is missed by quadrature)
+        q = stats.chi2.ppf(u, df)
         half = margin - t * sd * math.sqrt(q / df) / math.sqrt(n)
         if half <= 0:
             return 0.0
-        inside = stats.norm.cdf((half - true_difference) / se) - stats.norm.cdf((-half - true_difference) / se)
-        return inside * stats.chi2.pdf(q, df)
+        return stats.norm.cdf((half - true_difference) / se) - stats.norm.cdf((-half - true_difference) / se)
 
-    # the integrand vanishes where the interval alone is wider than the margins
-    q_max = df * (margin * math.sqrt(n) / (t * sd)) ** 2
-    value, _ = integrate.quad(given_chi2, 0.0, q_max, limit=200)
+    # beyond u_max the interval alone is wider than the margins: no equivalence
+    u_max = stats.chi2.cdf(df * (margin * math.sqrt(n) / (t * sd)) ** 2, df)
+    value, _ = integrate.quad(given_quantile, 0.0, u_max, limit=200)
     return float(min(max(value, 0.0), 1.0))
 
 

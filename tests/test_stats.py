@@ -316,3 +316,11 @@ def test_tost_power_grows_with_pairs_and_falls_with_spread():
 def test_tost_power_refuses_degenerate_designs(sd, margin, n):
     with pytest.raises(ValueError):
         stats.tost_power(sd, margin, n)
+
+
+def test_tost_power_of_a_small_spread_stays_near_one_at_many_pairs():
+    # the chi2 density is narrow against the range where equivalence is possible: a quadrature over
+    # the spread itself missed its peak and returned ~0 at 12+ pairs (caught by the power table's test)
+    powers = [stats.tost_power(0.56, 1.0, n) for n in (6, 8, 10, 12, 15, 18, 21, 24, 30)]
+    assert all(b > a - 1e-6 for a, b in zip(powers, powers[1:]))
+    assert powers[0] > 0.9 and powers[-1] > 0.9999
