@@ -19,7 +19,7 @@ bisect: {rayleigh_fraction: 0.2, youngs_modulus_cap: 1.0e6}   # both left out of
 # One shortcut tested with enough pairs to resolve it (`snakemake --cores 2 powered`): the scale's
 # equivalence.powered_seeds, chosen from results/equivalence/power.csv (the power of the paired test
 # against the number of pairs, from the bisection's and the shortcut test's pilot spreads).
-powered: {rayleigh_fraction: 0.2, cases: [mixture]}
+powered: {rayleigh_fraction: 0.2, cases: [mixture, sand]}
 
 cases: [sand, mixture]    # decks/repose.yaml cases; rolling friction: the materials table's values
 alpha: 0.05               # TOST level: the 90 % interval of the paired difference lies inside the margins

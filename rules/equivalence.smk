@@ -42,8 +42,8 @@ rule pair_rules:
 
 
 # One shortcut with the pairs power.csv asks for (decks/equivalence.yaml, powered):
-# `snakemake --cores 2 powered` (about 1 h at the default scale for the mixture's 18 pairs, the
-# equivalence target's 6 reused).
+# `snakemake --cores 2 powered` (at the default scale 24 pairs of sand and mixture, about 2 h; the
+# equivalence target's 6 reference pairs and the bisection's mixture heaps reused).
 rule powered:
     input:
         f"{OUT}/equivalence/powered.csv",
