@@ -139,21 +139,15 @@ td:first-child, th:first-child {{ text-align: left; }}
 
 
 def _parse_tables(items: list[str]) -> dict:
-    """``NAME=PATH`` items as tables; a name given several times (a wildcard rule's files) is the
-    list of their contents, in the order given."""
-    pairs = []
+    """``NAME=PATH`` items as tables, each name once."""
+    tables: dict = {}
     for item in items:
         name, sep, path = item.partition("=")
         if not sep or not name or not path:
             raise SystemExit(f"--table wants NAME=PATH, got {item!r}")
-        pairs.append((name, Path(path)))
-    names = [name for name, _ in pairs]
-    tables: dict = {}
-    for name, path in pairs:
-        if names.count(name) > 1:
-            tables.setdefault(name, []).append(load_table(path))
-        else:
-            tables[name] = load_table(path)
+        if name in tables:
+            raise SystemExit(f"--table {name} is given twice")
+        tables[name] = load_table(Path(path))
     return tables
 
 

@@ -39,6 +39,18 @@ def captioned(figure, category, **kwargs):
     return report(figure, caption=os.path.abspath(caption_of(figure)), category=category, **kwargs)
 
 
+def caption_command(template, out, **tables):
+    """The shell command that renders rules/captions/``template`` into ``out`` with ``tables`` (name ->
+    CSV, JSON or YAML path, or a rule placeholder such as "{output.table}"; post/captions.py)."""
+    table_args = "".join(f" --table {name}={path}" for name, path in tables.items())
+    return f"{PYTHON} -m post.captions caption --template {CAPTIONS}/{template}{table_args} --out {out}"
+
+
+def then_captions(*commands):
+    """Shell text to append to a rule's main command: its captions, their messages in the job's log."""
+    return " && ( " + " && ".join(commands) + " ) >> {log} 2>&1"
+
+
 def mpi_resources(ranks):
     """A job that runs one heap on ``ranks`` > 1 MPI ranks is an MPI job on SLURM: ``ranks`` tasks of
     one CPU on one node, started by ``srun`` inside the job (post/liggghts.py, mpi_launcher). A local run

@@ -22,11 +22,10 @@ except MeasuredDataError as err:
 
 
 DIAGNOSIS_FIGURES = ["residuals", "candidates", "heldout"]
-DIAGNOSIS_CAPTION_COMMANDS = " && ".join(
-    f"{PYTHON} -m post.captions caption --template {CAPTIONS}/diagnosis_{name}.rst"
-    f" --table diagnosis={OUT}/diagnosis/{MEASURED.dataset}/diagnosis.json"
-    f" --out {caption_of(f'{OUT}/diagnosis/{MEASURED.dataset}/{name}.png')}"
-    for name in DIAGNOSIS_FIGURES)
+DIAGNOSIS_CAPTIONS = then_captions(*(
+    caption_command(f"diagnosis_{name}.rst", caption_of(f"{OUT}/diagnosis/{MEASURED.dataset}/{name}.png"),
+                    diagnosis=f"{OUT}/diagnosis/{MEASURED.dataset}/diagnosis.json")
+    for name in DIAGNOSIS_FIGURES))
 
 
 def diagnosis_figure(name):
@@ -85,7 +84,7 @@ rule diagnosis:
         "{PYTHON} -m post.diagnosis_study diagnose --root {BASEDIR} --scale {SCALE} --measured {input.measured}"
         " --restitution {input.restitution} --runs {DIAGNOSIS_RUNS} --workers $(( {threads} / {params.ranks} > 0 ? {threads} / {params.ranks} : 1 ))"
         " {params.candidates} --out {OUT}/diagnosis/{wildcards.dataset} > {log} 2>&1"
-        " && ( {DIAGNOSIS_CAPTION_COMMANDS} ) >> {log} 2>&1"
+        + DIAGNOSIS_CAPTIONS
 
 
 # Defined only with a truth file: a synthetic dataset diagnosed later is then an input file like any

@@ -103,8 +103,7 @@ rule equivalence_summary:
     shell:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
-        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
 
 
 rule equivalence_bisect:
@@ -127,8 +126,7 @@ rule equivalence_bisect:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --variants {BISECT_VARIANTS} --cases {SWEEP_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
-        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
 
 
 rule equivalence_sweeps:
@@ -149,8 +147,7 @@ rule equivalence_sweeps:
     shell:
         "{PYTHON} -m post.equivalence_study sweeps --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/sweeps.rst"
-        " --table limits={output.limits} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("sweeps.rst", "{output.caption}", limits="{output.limits}"))
 
 
 rule equivalence_pair_rules:
@@ -174,8 +171,7 @@ rule equivalence_pair_rules:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/pair_rules.rst"
-        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("pair_rules.rst", "{output.caption}", tests="{output.table}"))
 
 
 rule equivalence_power:
@@ -212,6 +208,5 @@ rule equivalence_powered:
         "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --variants {POWERED_VARIANT} --cases {POWERED_CASES}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/heap_shortcuts.rst"
-        " --table tests={output.table} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
 

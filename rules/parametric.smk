@@ -20,11 +20,10 @@ PARAMETRIC_FIGURES = {
     "stiffness_check": "parametric_stiffness_check.rst",
     "heaps": "parametric_heaps.rst",
 }
-PARAMETRIC_CAPTION_COMMANDS = " && ".join(
-    f"{PYTHON} -m post.captions caption --template {CAPTIONS}/{template}"
-    + "".join(f" --table {t}={OUT}/parametric/{t}.csv" for t in PARAMETRIC_TABLES)
-    + f" --out {caption_of(f'{OUT}/parametric/{name}.png')}"
-    for name, template in PARAMETRIC_FIGURES.items())
+PARAMETRIC_CAPTIONS = then_captions(*(
+    caption_command(template, caption_of(f"{OUT}/parametric/{name}.png"),
+                    **{t: f"{OUT}/parametric/{t}.csv" for t in PARAMETRIC_TABLES})
+    for name, template in PARAMETRIC_FIGURES.items()))
 
 
 def parametric_outputs():
@@ -78,4 +77,4 @@ rule parametric_summary:
     shell:
         "{PYTHON} -m post.parametric_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --outdir {OUT}/parametric > {log} 2>&1"
-        " && ( {PARAMETRIC_CAPTION_COMMANDS} ) >> {log} 2>&1"
+        + PARAMETRIC_CAPTIONS

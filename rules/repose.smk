@@ -115,8 +115,7 @@ rule repose_summary:
     shell:
         "{PYTHON} -m post.repose_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --methods {output.methods} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/repose_angles.rst"
-        " --table summary={output.summary} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("repose_angles.rst", "{output.caption}", summary="{output.summary}"))
 
 
 rule repose_size_study:
@@ -145,5 +144,4 @@ rule repose_size_study:
     shell:
         "{PYTHON} -m post.repose_study size --root {BASEDIR} --scale {SCALE} --restitution {input.restitution}"
         " --runs {SIZE_STUDY_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/angle_vs_particles.rst"
-        " --table size={output.table} --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("angle_vs_particles.rst", "{output.caption}", size="{output.table}"))

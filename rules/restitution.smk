@@ -105,10 +105,9 @@ rule restitution_summary:
     shell:
         "{PYTHON} -m post.restitution_study summarize --root {BASEDIR} --scale {SCALE} --sweep {input.sweep}"
         " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/alpha_vs_zeta.rst"
-        " --table sweep={output.sweep} --out {output.caption5} >> {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/rebound_heights.rst"
-        " --table calibration={output.calibration} --out {output.caption4} >> {log} 2>&1"
+        + then_captions(
+            caption_command("alpha_vs_zeta.rst", "{output.caption5}", sweep="{output.sweep}"),
+            caption_command("rebound_heights.rst", "{output.caption4}", calibration="{output.calibration}"))
 
 
 rule restitution_wall_reading:

@@ -48,6 +48,5 @@ rule segregation_summary:
     shell:
         "{PYTHON} -m post.segregation_study summarize --root {BASEDIR} --scale {SCALE} --analyses {input}"
         " --out {output.rows} --stats {output.stats} --figure {output.figure} > {log} 2>&1"
-        " && {PYTHON} -m post.captions caption --template {CAPTIONS}/segregation_fractions.rst"
-        " --table stats={output.stats} --table paper={BASEDIR}/decks/measured/segregation.yaml"
-        " --out {output.caption} >> {log} 2>&1"
+        + then_captions(caption_command("segregation_fractions.rst", "{output.caption}", stats="{output.stats}",
+                                        paper=f"{BASEDIR}/decks/measured/segregation.yaml"))

@@ -84,3 +84,11 @@ def test_the_command_names_the_template_on_failure(tmp_path):
     assert proc.returncode == 1
     assert "bad.rst" in proc.stderr and "missing" in proc.stderr
     assert not (tmp_path / "c.rst").exists()
+
+
+def test_a_table_name_given_twice_is_refused(tmp_path):
+    csv = tmp_path / "s.csv"
+    csv.write_text("case\nsand\n")
+    with pytest.raises(SystemExit, match="summary is given twice"):
+        captions._parse_tables([f"summary={csv}", f"summary={csv}"])
+    assert captions._parse_tables([f"summary={csv}"]) == {"summary": [{"case": "sand"}]}

@@ -7,6 +7,7 @@ the shortcuts really save steps; the default-scale result is quoted in the READM
 """
 
 import json
+import re
 import subprocess
 import sys
 
@@ -166,15 +167,20 @@ def test_the_power_table_plans_the_pairs_from_the_pilots(smoke_run):
 
 
 def test_the_powered_test_reuses_the_bisections_heaps(smoke_run):
-    # at the smoke scale the powered test's pairs are the bisection's: no new heap runs
+    # at the smoke scale the powered test's mixture pairs are the bisection's (no new mixture heap) and
+    # its reference sand heaps the shortcut test's: only the sand heaps at the powered setting run
     proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "powered", "--config", "scale=smoke"],
                           cwd=smoke_run, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    assert "equivalence_heap" not in proc.stdout + proc.stderr
+    log = proc.stdout + proc.stderr
+    ran = re.findall(r"wildcards: variant=([^,]+), case=(\w+), seed=(\d+)", log)
+    seeds = [str(s) for s in range(3)]  # decks/scales/smoke.yaml, equivalence.powered_seeds
+    assert sorted(ran) == [("rayleigh_fraction-0.2", "sand", s) for s in seeds], ran
     out = smoke_run / "results" / "smoke" / "equivalence"
     powered, bisect = pd.read_csv(out / "powered.csv"), pd.read_csv(out / "bisect.csv")
-    assert set(powered["variant"]) == {"rayleigh_fraction-0.2"} and set(powered["case"]) == {"mixture"}
+    assert set(powered["variant"]) == {"rayleigh_fraction-0.2"} and set(powered["case"]) == {"mixture", "sand"}
     same = bisect[bisect["variant"] == "rayleigh_fraction-0.2"].set_index("observable")
-    for _, row in powered.iterrows():
+    for _, row in powered[powered["case"] == "mixture"].iterrows():
         assert row["verdict"] == same.loc[row["observable"], "verdict"]
+    assert powered[powered["case"] == "sand"]["n_seeds"].eq(3).all()
     assert "This run" in (out / "powered.caption.rst").read_text()
