@@ -93,6 +93,10 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     if eq_scale["sweep_seeds"] > eq_scale["seeds"]:
         raise TableError(f"{scale_path}: field 'equivalence.sweep_seeds': {eq_scale['sweep_seeds']} exceeds "
                          f"equivalence.seeds {eq_scale['seeds']} (the sweeps pair with the reference seeds)")
+    if eq_scale["powered_seeds"] < eq_scale["seeds"] + 2:
+        raise TableError(f"{scale_path}: field 'equivalence.powered_seeds': {eq_scale['powered_seeds']} leaves fewer than "
+                         f"2 pairs after the pilots' equivalence.seeds {eq_scale['seeds']} (the powered test pairs "
+                         f"only new seeds)")
     size_case = tables["scale"]["repose"]["size_study"]["case"]
     require_known(scale_path, "size_study", "repose.size_study.case", size_case,
                   [c["id"] for c in tables["repose"]["cases"]])

@@ -166,7 +166,10 @@ def summarize(tables: dict, heap_jsons: list[str], variants: list[str] = ("short
     """Per variant, case and observable the paired TOST against the reference; the paired cost ratios.
 
     ``shortcuts_accepted`` is True for a variant when every one of its tests is ``equivalent``
-    (intersection-union: no multiplicity correction is needed for an all-must-pass rule).
+    (intersection-union: no multiplicity correction is needed for an all-must-pass rule), on every
+    case of decks/equivalence.yaml (a test of some cases cannot accept a shortcut for all) and with
+    no pair left out for a heap without a slope (a shortcut that costs a heap its slope, or a test
+    on fewer pairs than it ran, accepts nothing).
     """
     runs = pd.DataFrame([json.loads(Path(p).read_text()) for p in heap_jsons])
     spec = tables["equivalence"]
@@ -205,7 +208,10 @@ def summarize(tables: dict, heap_jsons: list[str], variants: list[str] = ("short
         entry["timestep_s_reference"], entry["timestep_s_shortcut"] = ref["timestep_s"].iloc[0], new["timestep_s"].iloc[0]
         cost.append(entry)
     table = pd.DataFrame(rows)
-    table["shortcuts_accepted"] = table.groupby("variant")["verdict"].transform(lambda v: bool((v == "equivalent").all()))
+    every_case = set(spec["cases"]) <= set(cases or spec["cases"])
+    accepted = {v: bool(every_case and (g["verdict"] == "equivalent").all() and (g["n_excluded_no_slope"] == 0).all())
+                for v, g in table.groupby("variant")}
+    table["shortcuts_accepted"] = table["variant"].map(accepted)
     return table, pd.DataFrame(cost)
 
 

@@ -13,7 +13,9 @@ PAIR_RULE_CASE = EQUIVALENCE["pair_rules"]["case"]
 PAIR_RULE_VARIANTS = pair_rule_variants(TABLES)
 POWERED_VARIANT = powered_variant(TABLES)
 POWERED_CASES = EQUIVALENCE["powered"]["cases"]
-POWERED_SEEDS = list(range(TABLES["scale"]["equivalence"]["powered_seeds"]))
+# new pairs only: the first `seeds` were the pilots' (heap_shortcuts, bisect), so the powered test is
+# not a second look at pairs an earlier test has judged
+POWERED_SEEDS = list(range(TABLES["scale"]["equivalence"]["seeds"], TABLES["scale"]["equivalence"]["powered_seeds"]))
 
 
 def equivalence_outputs():

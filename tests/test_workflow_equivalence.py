@@ -47,8 +47,10 @@ def test_every_case_and_observable_is_tested(smoke_run):
     factor = tables["scale"]["equivalence"]["margin_factor"]
     margins = table.set_index(["case", "observable"])["margin"]
     assert margins[("mixture", "Cs_volume")] == pytest.approx(factor * tables["equivalence"]["margins"]["Cs_volume"])
-    # the acceptance is every test passing, not a majority
-    assert table["shortcuts_accepted"].iloc[0] == bool((table["verdict"] == "equivalent").all())
+    # smoke sand heaps have no slope: their angles cannot be tested, so nothing is accepted
+    sand_angles = table[(table["case"] == "sand") & table["observable"].str.startswith("angle")]
+    assert ((sand_angles["verdict"] == "no slope: not tested") | (sand_angles["n_excluded_no_slope"] > 0)).any()
+    assert not table["shortcuts_accepted"].any()
     assert (smoke_run / "results/smoke/equivalence/heap_shortcuts.png").stat().st_size > 10_000
 
 
@@ -133,8 +135,8 @@ def test_bisect_tests_each_physical_shortcut_alone(smoke_run):
     table = pd.read_csv(smoke_run / "results/smoke/equivalence/bisect.csv")
     assert set(table["variant"]) == {f"{k}-{v:g}" for k, v in tables["equivalence"]["bisect"].items()}
     assert set(table["case"]) == {tables["equivalence"]["sweeps"]["case"]}
-    accepted = table.groupby("variant")["shortcuts_accepted"].first()
-    assert (accepted == table.groupby("variant")["verdict"].agg(lambda v: (v == "equivalent").all())).all()
+    # one case of decks/equivalence.yaml's cases: a bisection locates, it accepts nothing
+    assert not table["shortcuts_accepted"].any()
 
 
 def test_the_report_holds_every_equivalence_figure_and_table_with_this_runs_numbers(smoke_run):
@@ -166,21 +168,19 @@ def test_the_power_table_plans_the_pairs_from_the_pilots(smoke_run):
         assert (rows["pairs_for_target"].fillna(-1) == (-1 if np.isnan(expected) else expected)).all()
 
 
-def test_the_powered_test_reuses_the_bisections_heaps(smoke_run):
-    # at the smoke scale the powered test's mixture pairs are the bisection's (no new mixture heap) and
-    # its reference sand heaps the shortcut test's: only the sand heaps at the powered setting run
+def test_the_powered_test_pairs_only_new_seeds(smoke_run):
+    # the pilots' seeds (equivalence.seeds) are left out: only seeds from there to powered_seeds run
+    tables = config.load_tables(smoke_run, "smoke")
+    eq = tables["scale"]["equivalence"]
     proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", "powered", "--config", "scale=smoke"],
-                          cwd=smoke_run, capture_output=True, text=True, timeout=600)
+                          cwd=smoke_run, capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    log = proc.stdout + proc.stderr
-    ran = re.findall(r"wildcards: variant=([^,]+), case=(\w+), seed=(\d+)", log)
-    seeds = [str(s) for s in range(3)]  # decks/scales/smoke.yaml, equivalence.powered_seeds
-    assert sorted(ran) == [("rayleigh_fraction-0.2", "sand", s) for s in seeds], ran
+    ran = re.findall(r"wildcards: variant=([^,]+), case=(\w+), seed=(\d+)", proc.stdout + proc.stderr)
+    new_seeds = [str(s) for s in range(eq["seeds"], eq["powered_seeds"])]
+    assert new_seeds and sorted(ran) == sorted((v, c, s) for v in ("rayleigh_fraction-0.2", "reference")
+                                               for c in tables["equivalence"]["powered"]["cases"] for s in new_seeds)
     out = smoke_run / "results" / "smoke" / "equivalence"
-    powered, bisect = pd.read_csv(out / "powered.csv"), pd.read_csv(out / "bisect.csv")
+    powered = pd.read_csv(out / "powered.csv")
     assert set(powered["variant"]) == {"rayleigh_fraction-0.2"} and set(powered["case"]) == {"mixture", "sand"}
-    same = bisect[bisect["variant"] == "rayleigh_fraction-0.2"].set_index("observable")
-    for _, row in powered[powered["case"] == "mixture"].iterrows():
-        assert row["verdict"] == same.loc[row["observable"], "verdict"]
-    assert powered[powered["case"] == "sand"]["n_seeds"].eq(3).all()
+    assert (powered["n_seeds"] == len(new_seeds)).all()
     assert "This run" in (out / "powered.caption.rst").read_text()

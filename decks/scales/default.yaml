@@ -22,7 +22,7 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
-  powered_seeds: 24    # power.csv: the sand slicing angle's pilot spread (1.59 deg, 6 pairs) asks for 24 pairs; the mixture's lab angle 0.88 at 18
+  powered_seeds: 24    # seeds 6-23: 18 new pairs (power.csv: the mixture's laboratory angle 0.88 at 18; sand's slicing angle 0.64)
 diagnosis:
   particles: 6000      # per heap, as the studies (the smallest count with a slope)
   seeds: 3             # per design point and for the baseline

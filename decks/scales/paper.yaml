@@ -22,7 +22,7 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
-  powered_seeds: 18    # the default scale's choice; rerun power.csv at this scale to check it
+  powered_seeds: 24    # seeds 6-23, as the default scale; rerun power.csv at this scale to check it
 diagnosis:
   particles: 12000     # the paper's heap size
   seeds: 3             # per design point and for the baseline

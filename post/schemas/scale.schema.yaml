@@ -54,7 +54,7 @@ properties:
       seeds: {type: integer, minimum: 2, description: paired seeds per case (a paired interval needs two)}
       margin_factor: {type: number, minimum: 1, description: decks/equivalence.yaml's margins times this (wider for heaps too small to have a slope)}
       sweep_seeds: {type: integer, minimum: 2, description: seeds per value of the sweeps (the first reference seeds; no larger than seeds)}
-      powered_seeds: {type: integer, minimum: 2, description: "paired seeds of the powered test (decks/equivalence.yaml, powered); chosen from results/equivalence/power.csv"}
+      powered_seeds: {type: integer, minimum: 4, description: "the powered test (decks/equivalence.yaml, powered) pairs seeds from `seeds` (the pilots' seeds, left out) to powered_seeds - 1; its pair count chosen from results/equivalence/power.csv"}
   diagnosis:
     type: object
     additionalProperties: false
