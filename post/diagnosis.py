@@ -559,19 +559,29 @@ def predictive(surrogates: Sequence[Surrogate], fit: ParameterFit) -> tuple[np.n
     The posterior is L(x) pi(x) on the fit's grid (the held-in data, the evidence's prior); the
     standard deviation adds the parameter's uncertainty to the surrogate's (total variance).
     """
-    w = _prior_weights(fit.design, fit.grid) * np.exp(-(fit.profile - fit.profile.min()) / 2)
-    w /= w.sum()
+    w = _posterior_weights(fit)
     mean, var = _grid_predictions(surrogates, fit.grid)
     m = w @ mean
     v = w @ (var + mean**2) - m**2
     return m, np.sqrt(np.maximum(v, 0.0))
 
 
+def _posterior_weights(fit: ParameterFit) -> np.ndarray:
+    """Weights (sum 1) of the fit's grid under L(x) pi(x): the held-in data and the evidence's prior."""
+    w = _prior_weights(fit.design, fit.grid) * np.exp(-(fit.profile - fit.profile.min()) / 2)
+    return w / w.sum()
+
+
 @dataclass(frozen=True)
 class Heldout:
-    """Standardised residuals (prediction - measured) / sqrt(u**2 + prediction variance) of the
-    held-out measurements (indices ``index``), for the baseline and for the fitted candidate; their
-    root mean squares; ``gain`` = rmse_baseline / rmse_fitted (> 1: the candidate predicts better)."""
+    """Standardised residuals (prediction - measured) / sqrt(u**2 + the surrogate's simulation
+    variance) of the held-out measurements (indices ``index``), for the baseline and for the fitted
+    candidate; their root mean squares; ``gain`` = rmse_baseline / rmse_fitted (> 1: the candidate
+    predicts better). The fitted candidate's prediction is its posterior predictive mean; the
+    parameter's spread is not in the denominator, because the RMS of z is not a proper score: a
+    prediction from an unconstrained posterior (the prior) would otherwise earn a small z from its
+    own vagueness, and a candidate acting on one condition alone would "gain" when that condition
+    is held out."""
 
     index: np.ndarray
     z_baseline: np.ndarray
@@ -586,7 +596,8 @@ def heldout_rmse(surrogates: Sequence[Surrogate], measured, measured_sd, fit: Pa
 
     The baseline's prediction is the surrogate at the baseline value (one predictor for both, as in
     `evidence`: a candidate that does not move the held-out quantities then gains 1); the fitted
-    candidate's is the posterior predictive (`predictive`). Raises when nothing was held out.
+    candidate's is the posterior predictive mean, with the surrogate's own variance averaged over
+    the posterior (not the parameter's spread: see `Heldout`). Raises when nothing was held out.
     """
     y, u = _measured(measured, measured_sd)
     if len(surrogates) != len(y) or fit.held_in.shape != y.shape:
@@ -597,8 +608,9 @@ def heldout_rmse(surrogates: Sequence[Surrogate], measured, measured_sd, fit: Pa
     chosen = [surrogates[i] for i in out]
     m0, v0 = _grid_predictions(chosen, [fit.design.baseline])
     z0 = (m0[0] - y[out]) / np.sqrt(u[out] ** 2 + v0[0])
-    m, sd = predictive(chosen, fit)
-    z1 = (m - y[out]) / np.sqrt(u[out] ** 2 + sd**2)
+    w = _posterior_weights(fit)
+    mean, var = _grid_predictions(chosen, fit.grid)
+    z1 = (w @ mean - y[out]) / np.sqrt(u[out] ** 2 + w @ var)
     r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
     return Heldout(index=out, z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
                    gain=r0 / r1 if r1 > 0 else math.inf)

@@ -41,12 +41,27 @@ def test_measurements_of_one_condition_are_held_out_together():
     rng = np.random.default_rng(5)
     # two measurements at condition "a" respond, the one at "b" does not: holding out "a" leaves only
     # "b", which cannot fix x, so both of "a" are predicted from the prior (uniform on [0, 3]: mean
-    # 1.5, sd 3 / sqrt(12)); held out one at a time, the other "a" would pin x = 2.8 and z = 0
+    # 1.5), 1.3 off, against u = 0.05 and a seed noise of 0.01; held out one at a time, the other
+    # "a" would pin x = 2.8 and z = 0
     sur = surrogates([1.0, 1.0, 0.0], rng)
     u = np.full(3, 0.05)
     held = _cross_validated(sur, np.array([2.8, 2.8, 0.0]), u, ["a", "a", "b"], DESIGN, 0.95)
-    expected = (1.5 - 2.8) / np.hypot(0.05, 3 / np.sqrt(12))
-    assert held.z_fitted[:2] == pytest.approx([expected, expected], abs=0.05)
+    assert held.z_fitted[0] == pytest.approx(held.z_fitted[1], rel=0.05)
+    assert held.z_fitted[0] == pytest.approx(-1.3 / 0.05, rel=0.1)
+
+
+def test_a_vague_prediction_earns_no_gain_from_its_spread():
+    # the candidate moves only condition "a" (slope 10); "b" and "c" say nothing about it. Held out,
+    # "a" is predicted from the prior: mean 15 against the measured 3, worse than the baseline's 0.
+    # Scored with the parameter's spread (sd 10 x 3 / sqrt(12) = 8.7) that prediction would have
+    # z = 1.4 against the baseline's 60, and a candidate that nothing else constrains would "gain" 40
+    rng = np.random.default_rng(7)
+    sur = surrogates([10.0, 0.0, 0.0], rng)
+    u = np.full(3, 0.05)
+    held = _cross_validated(sur, np.array([3.0, 0.0, 0.0]), u, ["a", "b", "c"], DESIGN, 0.95)
+    assert abs(held.z_baseline[0]) == pytest.approx(60, rel=0.05)
+    assert abs(held.z_fitted[0]) > abs(held.z_baseline[0])
+    assert held.gain < 1.0
 
 
 def test_a_single_condition_has_nothing_to_hold_out():
