@@ -344,10 +344,11 @@ def _sweep_trends(tables: dict, runs: pd.DataFrame, ref: pd.DataFrame) -> pd.Dat
                 rows.append({"setting": setting, "value": by_x[level], "observable": observable,
                              "trend_shift": shift, "trend_ci_low": low, "trend_ci_high": high, "trend_holds": holds,
                              "trend_linear": fit.linear, "trend_lack_of_fit_p": fit.lack_of_fit_p,
+                             "trend_slope_heterogeneity_p": fit.slope_heterogeneity_p,
                              "trend_slope": fit.slope, "trend_slope_se": fit.slope_se})
     return pd.DataFrame(rows, columns=["setting", "value", "observable", "trend_shift", "trend_ci_low",
                                        "trend_ci_high", "trend_holds", "trend_linear", "trend_lack_of_fit_p",
-                                       "trend_slope", "trend_slope_se", "trend_note"])
+                                       "trend_slope_heterogeneity_p", "trend_slope", "trend_slope_se", "trend_note"])
 
 
 def plot_sweeps(table: pd.DataFrame, path: Path) -> None:

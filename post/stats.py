@@ -326,8 +326,10 @@ class TrendEquivalence:
     per swept level ``levels`` (x, without the reference) the predicted shift from the reference
     ``shift = slope (x - x_ref)`` and its (1 - 2 alpha) interval; ``holds`` where that interval
     lies inside (-margin, +margin). ``lack_of_fit_p``: F test of the line against one mean per
-    level; below ``lack_of_fit_alpha`` the line does not describe the data, ``linear`` is False
-    and nothing holds (no limit is read from a model the data reject).
+    level; ``slope_heterogeneity_p``: F test of the one slope against one slope per seed (the
+    seeds with two or more levels; NaN where fewer than two seeds have one). Below
+    ``lack_of_fit_alpha`` in either, the line does not describe the data, ``linear`` is False and
+    nothing holds (no limit is read from a model the data reject).
     """
 
     slope: float
@@ -341,6 +343,7 @@ class TrendEquivalence:
     ci_low: tuple
     ci_high: tuple
     holds: tuple
+    slope_heterogeneity_p: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -358,8 +361,11 @@ def trend_equivalence(seeds, x, y, x_ref: float, margin: float, alpha: float = 0
     of about 1.7 paired standard deviations, wider than a margin of one seed-to-seed deviation.
     The price is the assumption of a line, which the lack-of-fit test checks only coarsely: a
     response that curves (a shift that reaches the margin at the first level and then levels off)
-    can pass it and be declared to hold where it does not. A limit from this function is a limit
-    under the line, to be quoted as such, not a model-free equivalence.
+    can pass it and be declared to hold where it does not. The slope's interval rests on heaps,
+    not seeds, as replicates (df = heaps - seeds - 1), which is right only if every seed has the
+    same slope: a second F test (one slope per seed against one for all) refuses the line where
+    the seeds' slopes differ. A limit from this function is a limit under the line, to be quoted as
+    such, not a model-free equivalence.
 
     Raises ``ValueError`` on unequal lengths, NaN, a non-positive margin, fewer than 3 levels
     (reference included), or no degrees of freedom left for the lack-of-fit test.
@@ -403,15 +409,29 @@ def trend_equivalence(seeds, x, y, x_ref: float, margin: float, alpha: float = 0
     else:
         f = ((rss_line - rss_cells) / (df_line - df_cells)) / (rss_cells / df_cells)
         lack_p = float(stats.f.sf(max(f, 0.0), df_line - df_cells, df_cells))
+    # one slope per seed, for the seeds whose heaps span two or more levels
+    varied = [k for k, sid in enumerate(seed_ids) if len(np.unique(x[seeds == sid])) > 1]
+    per_seed = np.column_stack([one_hot] + [one_hot[:, k] * (x - x_ref) for k in varied])
+    rank_seed, hetero_p = np.linalg.matrix_rank(per_seed), math.nan
+    if len(varied) >= 2 and n - rank_seed >= 1:
+        seed_coef, *_ = np.linalg.lstsq(per_seed, y, rcond=None)
+        rss_seed = float(((y - per_seed @ seed_coef) ** 2).sum())
+        df_seed = n - rank_seed
+        if rss_seed <= 1e-12 * max(total, np.finfo(float).tiny):
+            hetero_p = 1.0 if rss_line <= 1e-12 * max(total, np.finfo(float).tiny) else 0.0
+        else:
+            f = ((rss_line - rss_seed) / (rank_seed - rank_line)) / (rss_seed / df_seed)
+            hetero_p = float(stats.f.sf(max(f, 0.0), rank_seed - rank_line, df_seed))
     sigma2 = rss_line / df_line
     se = float(math.sqrt(sigma2 / sxx))
     t = float(stats.t.ppf(1.0 - alpha, df_line))
     dx = np.array(others) - x_ref
     shift, half = slope * dx, t * se * np.abs(dx)
     low, high = shift - half, shift + half
-    linear = lack_p >= lack_of_fit_alpha
+    linear = lack_p >= lack_of_fit_alpha and not hetero_p < lack_of_fit_alpha
     holds = (low > -margin) & (high < margin) & linear
     return TrendEquivalence(slope=slope, slope_se=se, df=int(df_line), lack_of_fit_p=lack_p, linear=bool(linear),
                             margin=float(margin), levels=tuple(float(v) for v in others),
                             shift=tuple(map(float, shift)), ci_low=tuple(map(float, low)),
-                            ci_high=tuple(map(float, high)), holds=tuple(bool(h) for h in holds))
+                            ci_high=tuple(map(float, high)), holds=tuple(bool(h) for h in holds),
+                            slope_heterogeneity_p=hetero_p)

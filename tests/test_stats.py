@@ -245,16 +245,33 @@ def _trend_replicates(effect, margin, n=200, seed=10):
 
 def test_trend_equivalence_holds_everywhere_without_an_effect():
     results = _trend_replicates(lambda v: 0.0, margin=1.0)
-    assert np.mean([r.holds == (True, True, True, True) for r in results]) >= 0.9
-    # the lack-of-fit test rejects a true line at about its level (5 %)
-    assert np.mean([not r.linear for r in results]) <= 0.10
+    # a true line is refused by either of two 5 % tests (lack of fit, seeds' slopes), about
+    # 1 - 0.95^2 = 9.75 % of datasets; 200 datasets: binomial 3-sigma band 0.063
+    assert np.mean([not r.linear for r in results]) <= 0.0975 + 0.063
+    assert np.mean([r.holds == (True, True, True, True) for r in results]) >= 0.9025 - 0.063
+    assert np.mean([r.lack_of_fit_p < 0.05 for r in results]) <= 0.05 + 0.047
+    assert np.mean([r.slope_heterogeneity_p < 0.05 for r in results]) <= 0.05 + 0.047
+
+
+def test_trend_equivalence_refuses_seeds_whose_slopes_differ():
+    # no mean shift, but each seed has its own slope (sd 0.3 per unit, three times the within-seed
+    # noise per unit of x): one common slope's interval would be too narrow, and the line is refused
+    rng = np.random.default_rng(12)
+    refused = []
+    for _ in range(200):
+        slopes = rng.normal(0.0, 0.3, 6)
+        seeds, x, _ = _sweep(rng, lambda v: 0.0)
+        y = np.array([slopes[s] * v + rng.normal(0.0, 0.1) for s, v in zip(seeds, x)])
+        fit = stats.trend_equivalence(seeds, x, y, x_ref=0.0, margin=1.0)
+        refused.append(not fit.linear and not any(fit.holds) and fit.slope_heterogeneity_p < 0.05)
+    assert np.mean(refused) >= 0.9
 
 
 def test_trend_equivalence_stops_where_a_planted_slope_reaches_the_margin():
     # 0.5 per unit: the shift is 0.5 at x = 1 (inside +-1), 1.0 at x = 2 (on the margin), beyond it after
     results = _trend_replicates(lambda v: 0.5 * v, margin=1.0)
     linear = [r for r in results if r.linear]
-    assert len(linear) >= 0.9 * len(results)
+    assert len(linear) >= (0.9025 - 0.063) * len(results)   # two 5 % tests (first test above)
     assert np.mean([r.holds[0] for r in linear]) >= 0.95
     # on the margin (x = 2) equivalence is declared at most at the test's level (5 %), beyond it never
     assert np.mean([r.holds[1] for r in linear]) <= 0.10
