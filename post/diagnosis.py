@@ -95,7 +95,7 @@ from scipy.special import logsumexp
 from post.tables import TableError, load_table
 
 __all__ = [
-    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT",
+    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "size_artefact",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
     "Design", "design_points", "Surrogate", "fit_surrogate",
@@ -111,6 +111,21 @@ NOT_SEPARATED = "candidates not separated"
 #: artefact of the diagnosis scale, not missing physics (post.diagnosis_study).
 SIZE_ARTEFACT = "discrepancy not significant at the larger heaps (finite heap size)"
 NAMED = "decisive evidence and better held-out predictions"
+
+
+def size_artefact(p_value: float, p_value_large: float, shifts: Sequence[dict], discrepancy_p: float) -> bool:
+    """Whether the baseline's discrepancy is the diagnosis scale's finite heap size.
+
+    ``shifts``: per heap measurement ``z`` and ``z_large`` (standardised residuals at the two
+    sizes) and ``shift_significant`` (the simulated value moved by more than two standard errors).
+    True only when the discrepancy is significant at the diagnosis scale (``p_value`` below
+    ``discrepancy_p``), not at the larger heaps, AND some measurement's simulated value moved
+    significantly towards the measurement: a larger p at the larger heaps alone (the same seeds,
+    a noisier estimate) is absence of evidence, not evidence of a size effect.
+    """
+    moved = any(r["shift_significant"] and abs(r["z_large"]) < abs(r["z"]) for r in shifts)
+    return bool(p_value < discrepancy_p and p_value_large >= discrepancy_p and moved)
+
 
 #: Grid of the profile and of the evidence integral: 0.05 % of the range per step.
 GRID_POINTS = 2001

@@ -463,8 +463,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                          "z": float(base.z[i]), "z_large": float(base_large.z[i])})
         size_check = {"particles": dscale["particles"], "particles_large": n_large, "measurements": rows,
                       "chi2_large": base_large.chi2, "p_value_large": base_large.p_value,
-                      "artefact": bool(base.p_value < thresholds.discrepancy_p
-                                       and base_large.p_value >= thresholds.discrepancy_p)}
+                      "artefact": diagnosis.size_artefact(base.p_value, base_large.p_value, rows,
+                                                          thresholds.discrepancy_p)}
 
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate = [], {}

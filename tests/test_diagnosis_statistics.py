@@ -423,3 +423,17 @@ def test_next_measurement_finds_where_two_fitted_candidates_part(thresholds):
     assert ranked[0].condition == possible[int(np.argmax(gap))] == ("Cs", 0.5)
     assert ranked[0].separation > 2.0
     assert all(p.separation < 1.0 for p in ranked if p.condition[0] == "angle")   # angles cannot separate them
+
+
+def test_a_size_artefact_needs_a_significant_shift_towards_the_measurement():
+    moved = {"z": -5.0, "z_large": -1.0, "shift_significant": True}
+    assert dg.size_artefact(1e-6, 0.2, [moved], 0.01)
+    # the larger heaps' p rose, but no simulated value moved significantly: absence of evidence
+    noisy = {"z": -5.0, "z_large": -2.0, "shift_significant": False}
+    assert not dg.size_artefact(1e-6, 0.2, [noisy], 0.01)
+    # a significant shift away from the measurement is not the discrepancy's cause
+    away = {"z": -5.0, "z_large": -6.0, "shift_significant": True}
+    assert not dg.size_artefact(1e-6, 0.2, [away, noisy], 0.01)
+    # discrepant at both sizes, or at neither: no artefact
+    assert not dg.size_artefact(1e-6, 1e-4, [moved], 0.01)
+    assert not dg.size_artefact(0.3, 0.5, [moved], 0.01)
