@@ -60,12 +60,15 @@ uncertainties are those of `post.measured.Measurement` (``value_si``, ``uncertai
      surrogate's error, largest at a design's end and amplified by a large misfit, is common to
      numerator and denominator of one candidate's BF but not shared between candidates (two
      candidates of identical physics, planted: 3.5 apart in log10 BF, 0.4 in log10 marginal).
-   * Held-out prediction (`heldout_rmse`): measurements held out of the fit (by condition,
+   * Held-out prediction (`heldout_rmse`): measurements held out of a fit (by condition,
      `held_in_by_condition`) are predicted by the baseline and by the fitted candidate (the
-     posterior predictive over the grid, so the parameter's uncertainty is included); the root mean
-     square of their standardised residuals for each, and the gain ratio baseline / fitted.
-     The evidence is computed on the held-in measurements only, so that the held-out ones play no
-     part in choosing the candidate: they test it.
+     posterior predictive mean over the grid, standardised by the measurement's and the
+     simulation's noise, not by the parameter's spread, which would reward a vague prediction);
+     the root mean square of their standardised residuals for each, and the gain ratio
+     baseline / fitted. `cross_validated` holds out each condition in turn, so every measurement
+     is predicted by a fit that never saw its condition; `assess_candidate`, what the workflow
+     runs, takes the parameter and the evidence from every measurement and the held-out gain
+     from that leave-one-condition-out prediction.
 
 3. The named cause (`name_cause`): when the baseline's chi-square p-value is at or above
    ``discrepancy_p``: none, "no significant discrepancy". Otherwise the candidates with decisive
@@ -100,7 +103,7 @@ __all__ = [
     "Discrepancy", "Residuals", "residuals",
     "Design", "design_points", "Surrogate", "fit_surrogate",
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
-    "predictive", "Heldout", "heldout_rmse", "CandidateResult", "assess_candidate",
+    "predictive", "Heldout", "heldout_rmse", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
 ]
 
@@ -641,12 +644,45 @@ class CandidateResult:
     heldout: Heldout
 
 
-def assess_candidate(name: str, surrogates: Sequence[Surrogate], measured, measured_sd, held_in, design: Design,
+def cross_validated(surrogates: Sequence[Surrogate], measured, measured_sd, labels, design: Design,
+                    confidence: float) -> Heldout | None:
+    """Leave-one-condition-out: every measurement predicted by a fit to the other conditions only.
+
+    ``labels`` (N,): each measurement's condition (one simulation setting); the measurements of one
+    condition are held out together (`held_in_by_condition`). The RMS and the gain are over all N
+    predictions. None when there is one condition: nothing can be held out.
+    """
+    y, u = _measured(measured, measured_sd)
+    distinct = sorted(set(labels))
+    if len(distinct) < 2:
+        return None
+    n = len(y)
+    z0, z1 = np.empty(n), np.empty(n)
+    for label in distinct:
+        held_in = held_in_by_condition(labels, [label])
+        fit = fit_parameter(surrogates, y, u, held_in, design, confidence=confidence)
+        h = heldout_rmse(surrogates, y, u, fit)
+        z0[h.index], z1[h.index] = h.z_baseline, h.z_fitted
+    r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
+    return Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
+                   gain=r0 / r1 if r1 > 0 else math.inf)
+
+
+def assess_candidate(name: str, surrogates: Sequence[Surrogate], measured, measured_sd, labels, design: Design,
                      thresholds: Thresholds) -> CandidateResult:
-    """Fit, evidence and held-out prediction of one candidate (see the three functions)."""
-    fit = fit_parameter(surrogates, measured, measured_sd, held_in, design, confidence=thresholds.confidence)
-    return CandidateResult(name=name, fit=fit, evidence=evidence(surrogates, measured, measured_sd, held_in, design),
-                           heldout=heldout_rmse(surrogates, measured, measured_sd, fit))
+    """One candidate as the workflow judges it: the parameter and the evidence from every
+    measurement; the held-out prediction leave-one-condition-out (`cross_validated`; ``labels``:
+    each measurement's condition). With one condition there is nothing to hold out: the held-out
+    fields are NaN and the candidate cannot be named."""
+    y, u = _measured(measured, measured_sd)
+    every = np.ones(len(y), dtype=bool)
+    fit = fit_parameter(surrogates, y, u, every, design, confidence=thresholds.confidence)
+    ev = evidence(surrogates, y, u, every, design)
+    held = cross_validated(surrogates, y, u, labels, design, thresholds.confidence)
+    if held is None:
+        nan = np.full(len(y), np.nan)
+        held = Heldout(np.arange(len(y)), nan, nan.copy(), math.nan, math.nan, math.nan)
+    return CandidateResult(name=name, fit=fit, evidence=ev, heldout=held)
 
 
 # --------------------------------------------------------------------------- 3. named cause

@@ -372,23 +372,6 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
 # --------------------------------------------------------------------------- diagnose
 
 
-def _cross_validated(surrogates, y, u, labels, design, confidence) -> diagnosis.Heldout | None:
-    """Leave-one-setting-out predictions of every measurement (module docstring)."""
-    distinct = sorted(set(labels))
-    if len(distinct) < 2:
-        return None
-    n = len(y)
-    z0, z1 = np.empty(n), np.empty(n)
-    for label in distinct:
-        held_in = diagnosis.held_in_by_condition(labels, [label])
-        fit = diagnosis.fit_parameter(surrogates, y, u, held_in, design, confidence=confidence)
-        h = diagnosis.heldout_rmse(surrogates, y, u, fit)
-        z0[h.index], z1[h.index] = h.z_baseline, h.z_fitted
-    r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
-    return diagnosis.Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
-                             gain=r0 / r1 if r1 > 0 else math.inf)
-
-
 def _num(x):
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
@@ -474,12 +457,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                   f"{name} = {x:.4g}") for x in design.points]
         surrogates = [diagnosis.fit_surrogate(design.points, [values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
-        fit = diagnosis.fit_parameter(surrogates, y, u, np.ones(len(y), bool), design, confidence=thresholds.confidence)
-        ev = diagnosis.evidence(surrogates, y, u, np.ones(len(y), bool), design)
-        held = _cross_validated(surrogates, y, u, labels, design, thresholds.confidence)
-        nan_held = diagnosis.Heldout(np.arange(len(y)), np.full(len(y), np.nan), np.full(len(y), np.nan),
-                                     math.nan, math.nan, math.nan)
-        results.append(diagnosis.CandidateResult(name=name, fit=fit, evidence=ev, heldout=held or nan_held))
+        results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
         prop_sur = [diagnosis.fit_surrogate(design.points, [values(ps, s, o) for ps in point_samples], log_x=design.log)
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur}

@@ -1,4 +1,4 @@
-"""The diagnosis's held-out design: leave-one-condition-out predictions (post.diagnosis_study).
+"""The diagnosis's held-out design: leave-one-condition-out predictions (post.diagnosis.cross_validated).
 
 Planted problems on a known linear response plus Gaussian seed noise, no simulation: the held-out
 prediction of a condition must come from a fit that never saw it.
@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from post import diagnosis
-from post.diagnosis_study import _cross_validated
 
 DESIGN = diagnosis.design_points(0.0, 3.0, 4, include=0.0)
 
@@ -24,13 +23,13 @@ def test_each_condition_is_predicted_by_a_fit_that_never_saw_it():
     sur = surrogates([1.0, 1.0, 1.0], rng)
     u = np.full(3, 0.05)
     consistent = np.array([1.5, 1.5, 1.5])
-    held = _cross_validated(sur, consistent, u, ["a", "b", "c"], DESIGN, 0.95)
+    held = diagnosis.cross_validated(sur, consistent, u, ["a", "b", "c"], DESIGN, 0.95)
     assert held.rmse_fitted < 1.5 < held.rmse_baseline     # the baseline x = 0 is 30 noise units off
     assert held.gain > 10
     # condition c alone says x = 3: the others' fit (x = 1.5) predicts it badly; an in-sample fit
     # would have absorbed part of it
     outlier = np.array([1.5, 1.5, 3.0])
-    held = _cross_validated(sur, outlier, u, ["a", "b", "c"], DESIGN, 0.95)
+    held = diagnosis.cross_validated(sur, outlier, u, ["a", "b", "c"], DESIGN, 0.95)
     assert abs(held.z_fitted[2]) > 20
     in_sample = diagnosis.fit_parameter(sur, outlier, u, np.ones(3, bool), DESIGN, confidence=0.95)
     mean, sd = diagnosis.predictive(sur, in_sample)
@@ -45,7 +44,7 @@ def test_measurements_of_one_condition_are_held_out_together():
     # "a" would pin x = 2.8 and z = 0
     sur = surrogates([1.0, 1.0, 0.0], rng)
     u = np.full(3, 0.05)
-    held = _cross_validated(sur, np.array([2.8, 2.8, 0.0]), u, ["a", "a", "b"], DESIGN, 0.95)
+    held = diagnosis.cross_validated(sur, np.array([2.8, 2.8, 0.0]), u, ["a", "a", "b"], DESIGN, 0.95)
     assert held.z_fitted[0] == pytest.approx(held.z_fitted[1], rel=0.05)
     assert held.z_fitted[0] == pytest.approx(-1.3 / 0.05, rel=0.1)
 
@@ -58,7 +57,7 @@ def test_a_vague_prediction_earns_no_gain_from_its_spread():
     rng = np.random.default_rng(7)
     sur = surrogates([10.0, 0.0, 0.0], rng)
     u = np.full(3, 0.05)
-    held = _cross_validated(sur, np.array([3.0, 0.0, 0.0]), u, ["a", "b", "c"], DESIGN, 0.95)
+    held = diagnosis.cross_validated(sur, np.array([3.0, 0.0, 0.0]), u, ["a", "b", "c"], DESIGN, 0.95)
     assert abs(held.z_baseline[0]) == pytest.approx(60, rel=0.05)
     assert abs(held.z_fitted[0]) > abs(held.z_baseline[0])
     assert held.gain < 1.0
@@ -67,4 +66,4 @@ def test_a_vague_prediction_earns_no_gain_from_its_spread():
 def test_a_single_condition_has_nothing_to_hold_out():
     rng = np.random.default_rng(6)
     sur = surrogates([1.0, 1.0], rng)
-    assert _cross_validated(sur, np.array([1.5, 1.5]), np.full(2, 0.05), ["a", "a"], DESIGN, 0.95) is None
+    assert diagnosis.cross_validated(sur, np.array([1.5, 1.5]), np.full(2, 0.05), ["a", "a"], DESIGN, 0.95) is None

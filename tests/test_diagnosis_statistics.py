@@ -53,6 +53,8 @@ class Physics:
             return 5.0 * x * c if obs == "angle" else 0.0
         if self.name == "D":               # A's angles, and Cs raised near the 50/50 heap
             return (10.0 * x - 3.0 * x**2) * c if obs == "angle" else 0.1 * x * np.exp(-(((c - 0.5) / 0.15) ** 2))
+        if self.name == "E":               # the angle of the 90 % rubber heap only
+            return 10.0 * x if obs == "angle" and c == 0.9 else 0.0
         if self.name == "flat_end":        # the angle, flat in x at the range's top
             return -3.0 * (1.0 - x) ** 2 * c if obs == "angle" else 0.0
         raise KeyError(self.name)
@@ -66,6 +68,7 @@ A_TWIN = Physics("A_twin", 0.0, 1.0, 0.0, 6)
 B = Physics("B", 600.0, 1800.0, 1100.0, 5)
 C = Physics("C", 0.0, 1.0, 0.0, 6)
 D = Physics("D", 0.0, 1.0, 0.0, 6)
+E = Physics("E", 0.0, 4.0, 0.0, 6)
 FLAT_END = Physics("flat_end", 0.0, 1.0, 1.0, 6)
 
 
@@ -99,15 +102,17 @@ def surrogates_of(rng, physics: Physics, quantities=QUANTITIES, baseline_samples
                     for i in range(len(quantities))]
 
 
-def diagnose(rng, measured, u, candidates, thresholds, held_out=(0.9,)):
-    """The whole diagnosis of one dataset from fresh simulations: baseline residuals, candidates, decision."""
+def diagnose(rng, measured, u, candidates, thresholds):
+    """The whole diagnosis of one dataset from fresh simulations, as the workflow judges it
+    (`dg.assess_candidate`: fit and evidence on every measurement, held out by condition):
+    baseline residuals, candidates, decision."""
     baseline_runs = simulate(rng, QUANTITIES)
     base = dg.residuals(measured, u, baseline_runs, flag_z=thresholds.flag_z)
-    held_in = dg.held_in_by_condition([c for _, c in QUANTITIES], held_out)
+    labels = [c for _, c in QUANTITIES]
     results = []
     for physics in candidates:
         design, surrogates = surrogates_of(rng, physics, baseline_samples=baseline_runs)
-        results.append(dg.assess_candidate(physics.name, surrogates, measured, u, held_in, design, thresholds))
+        results.append(dg.assess_candidate(physics.name, surrogates, measured, u, labels, design, thresholds))
     return base, results, dg.name_cause(base, results, thresholds)
 
 
@@ -304,7 +309,11 @@ def test_planted_candidate_is_named_and_the_other_is_not(thresholds):
         assert base.p_value < thresholds.discrepancy_p
         assert base.flagged and all(f.sign == -1 for f in base.flagged)        # the baseline is too low
         assert ra.evidence.log10_bayes >= thresholds.decisive_log10_bayes
-        assert rb.evidence.log10_bayes < thresholds.decisive_log10_bayes
+        # B (Cs only) may fit the Cs noise of one dataset (seed 2: log10 BF 3.2 from every
+        # measurement), but it predicts no held-out condition better: it does not qualify
+        assert (rb.evidence.log10_bayes < thresholds.decisive_log10_bayes
+                or rb.heldout.gain < thresholds.min_heldout_gain)
+        assert ra.evidence.log10_marginal > rb.evidence.log10_marginal + thresholds.decisive_log10_bayes
         assert ra.heldout.gain > 2.0
         assert ra.fit.low <= 0.6 <= ra.fit.high
         assert decision.named_cause == "A" and decision.reason == dg.NAMED
@@ -356,16 +365,19 @@ def test_a_discrepancy_no_candidate_produces_is_not_explained(thresholds):
         assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
 
 
-def test_decisive_evidence_that_fails_the_held_out_condition_is_not_named(thresholds):
+def test_decisive_evidence_that_no_other_condition_supports_is_not_named(thresholds):
+    # E acts on one condition alone (the angle of the 90 % heap), planted at x = 0.5 (+5 deg, about
+    # 8 noise units): its evidence from every measurement is decisive, but held out, that condition
+    # is predicted from E's prior (mean +20 deg), worse than the baseline: nothing else supports E
     rng = np.random.default_rng(51)
-    # A's physics at the held-in fractions, the baseline's at the held-out 0.9
-    truth = np.where([c == 0.9 for _, c in QUANTITIES], expected(QUANTITIES), expected(QUANTITIES, A, 0.6))
-    measured, u = measure(rng, QUANTITIES, truth)
-    base, (ra, _), decision = diagnose(rng, measured, u, [A, B], thresholds)
-    print(f"\nA decisive on the held-in data (log10 BF {ra.evidence.log10_bayes:.1f}), "
-          f"held-out gain {ra.heldout.gain:.2f}")
-    assert ra.evidence.log10_bayes >= thresholds.decisive_log10_bayes
-    assert ra.heldout.gain < thresholds.min_heldout_gain
+    measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, E, 0.5))
+    base, (re, _), decision = diagnose(rng, measured, u, [E, B], thresholds)
+    print(f"\nE decisive on every measurement (log10 BF {re.evidence.log10_bayes:.1f}), "
+          f"held-out gain {re.heldout.gain:.2f}")
+    assert base.p_value < thresholds.discrepancy_p
+    assert re.evidence.log10_bayes >= thresholds.decisive_log10_bayes
+    assert re.fit.low <= 0.5 <= re.fit.high
+    assert re.heldout.gain < 1.0
     assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
 
 
