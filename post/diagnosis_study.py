@@ -577,8 +577,9 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
     outdir.mkdir(parents=True, exist_ok=True)
     jobs = [(c, v, k) for c, values in planted.items() for v in values for k in seeds] + [(None, None, k) for k in null_seeds]
     rows = []
-    for cand, value, k in jobs:
-        name = f"power-{cand or 'none'}-{value if value is not None else 0:g}-seed{k}"
+    for number, (cand, value, k) in enumerate(jobs):
+        # a blind name: the synthetic file (its dataset and source) says nothing of what was planted
+        name = f"power-{number:03d}"
         truth = {"dataset": name, "extension": cand or "none", "value": value, "seed": k, "observables": observables}
         if conditions:
             truth["conditions"] = conditions
@@ -589,7 +590,8 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
         synthesize(root, scale, tpath, restitution_csvs, runs, mpath, workers)
         d = diagnose(root, scale, mpath, restitution_csvs, runs, outdir / "diagnoses" / name, workers, figures=False)
         ev = d["evidence"].get(cand) if cand else None
-        rows.append({"candidate": cand or "none", "value": value, "truth_seed": k, "named_cause": d["named_cause"],
+        rows.append({"dataset": name, "candidate": cand or "none", "value": value, "truth_seed": k,
+                     "named_cause": d["named_cause"],
                      "reason": d["reason"], "right": d["named_cause"] == cand if cand else None,
                      "wrong": (d["named_cause"] is not None and d["named_cause"] != cand),
                      "fitted": ev["value"] if ev else None, "ci_low": ev["ci95"][0] if ev else None,

@@ -344,7 +344,8 @@ def test_null_data_give_no_significant_discrepancy(thresholds):
         decisive += any(r.evidence.log10_bayes >= thresholds.decisive_log10_bayes for r in results)
     print(f"\nnull data, {draws} draws: discrepancy found in {false_alarms} ({false_alarms / draws:.1%}; "
           f"nominal {thresholds.discrepancy_p:.0%}), a candidate with decisive evidence in {decisive}, named {named}")
-    assert false_alarms <= 0.10 * draws
+    # nominal 1 %; the simulation's spread estimated from 4 seeds inflates it (measured 3 %)
+    assert false_alarms <= 0.05 * draws
     assert decisive <= 0.05 * draws
     assert named == 0
 

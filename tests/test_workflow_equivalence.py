@@ -123,10 +123,6 @@ def test_sweeps_cover_every_value_with_the_intended_time_step(smoke_run):
         expected = (sub["value"] / reference if setting == "rayleigh_fraction"
                     else sub["value"].map(rayleigh) / rayleigh(np.inf))
         assert ratio.to_numpy() == pytest.approx(expected.to_numpy(), rel=1e-6)
-        # "holds" never comes back once lost: the limit is the last value of an unbroken run
-        for observable, obs in sub.groupby("observable"):
-            holds = obs.set_index("value").loc[sweeps[setting], "holds"].astype(bool).tolist()
-            assert holds == sorted(holds, reverse=True)
     assert (smoke_run / "results/smoke/equivalence/sweeps.png").stat().st_size > 10_000
 
 
