@@ -21,8 +21,9 @@ heap:
   # Cost shortcuts, each accepted by the paired equivalence study (decks/equivalence.yaml, whose
   # reference undoes them; results/equivalence/heap_shortcuts.csv):
   timestep:
-    # of the smallest particle's Rayleigh time. 0.2 was tested and left out: with it, 3 of the 14
-    # paired tests were not resolved at 6 seeds (results/equivalence/heap_shortcuts.csv; README).
+    # of the smallest particle's Rayleigh time. 0.2 was tested and left out: its powered test (18 new
+    # pairs per case) passed 15 of 16, the sand heap's laboratory angle not resolved
+    # (results/equivalence/powered.csv; README, equivalence study).
     rayleigh_fraction: 0.15
     rayleigh_limit: 0.2               # a larger fraction fails the run
     hertz_limit: 0.125                # of the Hertz collision time at the fastest particle: at least 8 steps per collision
