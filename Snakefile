@@ -3,6 +3,7 @@
 #
 #   snakemake --cores 2                       every study at the default scale (results/)
 #   snakemake --cores 2 --config scale=smoke  a quick preview (results/smoke/)
+#   snakemake --cores 2 repose                one study (restitution, repose, segregation, parametric)
 #   snakemake --cores 2 equivalence           the heap shortcuts against the reference decks
 #   snakemake --cores 2 diagnose --config measured=FILE    what the simulation gets wrong, and why
 #   snakemake --cores 2 synthesize --config truth=FILE     measured data with a planted effect
@@ -29,3 +30,24 @@ rule all:
         parametric_outputs(),
         repose_animation_outputs(),
     default_target: True
+
+
+# One target per study: `snakemake --cores 2 repose` (each pulls in what it builds on).
+rule restitution:
+    input:
+        restitution_outputs(),
+
+
+rule repose:
+    input:
+        repose_outputs(),
+
+
+rule segregation:
+    input:
+        segregation_outputs(),
+
+
+rule parametric:
+    input:
+        parametric_outputs(),
