@@ -155,10 +155,28 @@ def test_the_report_holds_every_equivalence_figure_and_table_with_this_runs_numb
 
 
 def test_the_power_table_plans_the_pairs_from_the_pilots(smoke_run):
-    power = pd.read_csv(smoke_run / "results" / "smoke" / "equivalence" / "power.csv")
-    assert set(power["pilot"]) == {"bisect", "shortcut"}
+    # each row's spread, margin and pilot size are those of its pilot's own table (the files the
+    # rule read), every pilot observable with a spread has rows, and more pairs give more power
+    out = smoke_run / "results" / "smoke" / "equivalence"
+    power = pd.read_csv(out / "power.csv")
+    pilots = {"bisect": pd.read_csv(out / "bisect.csv"), "shortcut": pd.read_csv(out / "heap_shortcuts.csv")}
+    assert set(power["pilot"]) == set(pilots)
+    key = ["variant", "case", "observable"]
+    for name, pilot in pilots.items():
+        spread = pilot[np.isfinite(pilot["sd_difference"]) & (pilot["sd_difference"] > 0)]
+        rows = power[power["pilot"] == name]
+        assert set(map(tuple, rows[key].to_numpy())) == set(map(tuple, spread[key].to_numpy()))
+        merged = rows.merge(spread, on=key, validate="many_to_one")
+        assert len(merged) == len(rows)
+        assert np.allclose(merged["pilot_sd"], merged["sd_difference"])
+        assert np.allclose(merged["margin_x"], merged["margin_y"])
+        assert (merged["pilot_pairs"] == merged["n_pairs"]).all()
+        assert np.allclose(merged["pilot_mean"], merged["mean_difference"])
     for _, rows in power.groupby(["pilot", "variant", "case", "observable"]):
         assert (np.diff(rows["power_at_zero"]) > -1e-6).all()  # more pairs, more power (quadrature's rounding aside)
+        # a wider spread than the margin's scale needs more pairs: at 0 difference the power is at
+        # least that at the pilot's mean (the TOST is most powerful at a true difference of 0)
+        assert (rows["power_at_zero"] >= rows["power_at_pilot_mean"] - 1e-6).all()
         enough = rows[rows["power_at_zero"] >= rows["target"]]
         expected = enough["pairs"].min() if len(enough) else np.nan
         assert (rows["pairs_for_target"].fillna(-1) == (-1 if np.isnan(expected) else expected)).all()
