@@ -23,6 +23,10 @@ from post import heap, restitution
 
 __all__ = ["configurations", "by_key", "differing_properties", "ingredient_materials", "heap_context"]
 
+#: Every configuration's heap: ingredients A and B in equal volume; a deck numbers the particle
+#: types in this order from 1 (``post.heap.heap_context``), so A is type 1.
+COMPOSITION = {"A": 0.5, "B": 0.5}
+
 
 def _ingredient(base: Mapping, changes: Mapping, stiffness_scale: float) -> dict:
     # floats throughout: a density of 1300 and 1.0 * 1300 are one configuration
@@ -100,7 +104,7 @@ def ingredient_materials(config: Mapping, materials_table: Mapping) -> tuple[dic
 def heap_context(config: Mapping, tables: Mapping, n_particles: int, seed: int, ranks: int = 1) -> dict:
     """Deck context of one configuration's heap (the repose study's funnel and procedure)."""
     mats, e = ingredient_materials(config, tables["materials"])
-    case = {"id": config["id"], "composition": {"A": 0.5, "B": 0.5}}
+    case = {"id": config["id"], "composition": dict(COMPOSITION)}
     rep = tables["repose"]
     # stiffness is this study's own variable (and its stiffness_scale): the repose heaps' modulus cap does not apply
     procedure = {**rep["heap"], "youngs_modulus_cap": None}

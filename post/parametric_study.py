@@ -2,6 +2,7 @@
 
     python -m post.parametric_study heap      --scale S --key K --seed N --runs DIR --out JSON
     python -m post.parametric_study summarize --scale S --heaps JSON... --outdir DIR
+    python -m post.parametric_study friction_geometry --scale S --heaps JSON... --out CSV --geometry CSV [--figure PNG]
 
 A heap is one configuration (a pair of ingredients, ``post.parametric``) and one seed. Its
 segregation coefficient Cs (Eq. 5) is that of ingredient A: the paper defines W_I and W_O as
@@ -27,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats as scipy_stats
 
 from post import config, heap, parametric, repose, segregation, stats
 from post.io import write_csv, write_json
@@ -517,10 +519,128 @@ def summarize(tables: dict, heap_jsons: list[str], outdir: Path) -> dict[str, pd
     return out
 
 
+#: What the friction decomposition regresses on the sliding friction: column -> (kind, meaning).
+#: Per estimator: Cs, Cs the depth profile alone makes through the heap's shape (labels shuffled
+#: within depth shells), the remainder (radial segregation beyond the depth profile), the shape's
+#: own Cs (labels shuffled over the heap). Per heap: composition by depth below the free surface
+#: (independent of R) and the shape.
+FRICTION_QUANTITIES = {
+    "Cs": ("estimator", "Cs"),
+    "Cs_depth_mean": ("estimator", "Cs of the depth profile alone through this shape"),
+    "Cs_remainder": ("estimator", "Cs minus the depth profile's: radial segregation beyond depth"),
+    "Cs_shuffle_mean": ("estimator", "Cs of the shape alone (labels shuffled)"),
+    "sand_shell0": ("heap", "A fraction 0-1 diameters below the free surface"),
+    "sand_shell1": ("heap", "A fraction 1-2 diameters below the free surface"),
+    "sand_shell2": ("heap", "A fraction 2-3 diameters below the free surface"),
+    "apex_height_mm": ("heap", "apex height (mm)"),
+    "face_ratio": ("heap", "cut-face radius over R/2"),
+    "toe_mm": ("heap", "toe (mm)"),
+    "slope_upper_deg": ("heap", "flank slope above mid height (deg)"),
+    "slope_lower_deg": ("heap", "flank slope below mid height (deg)"),
+}
+
+
+def grid_geometry(tables: dict, heaps: pd.DataFrame, n_shuffles: int = 200) -> pd.DataFrame:
+    """The segregation study's geometry record (``post.segregation_study.geometry_rows``) of every
+    density-friction heap, ingredient A counted as "sand": one row per heap and estimator, with
+    ``key``, ``density_ratio``, ``sliding_friction`` and ``Cs_remainder`` (Cs minus the depth-only Cs)."""
+    from post import segregation_study
+
+    grid = {c["key"]: c for c in study_configurations(tables) if c["study"] == "density_friction"}
+    chosen = heaps[heaps["key"].isin(grid)]
+    if chosen.empty:
+        raise ValueError("no heap of the density-friction grid among the heaps given")
+    # a deck numbers the particle types in the composition's order from 1 (post.heap.heap_context)
+    type_of_a = list(parametric.COMPOSITION).index("A") + 1
+    frames = []
+    for _, heap_row in chosen.iterrows():
+        dump = Path(heap_row["workdir"]) / "final.vtk"
+        rows, _ = segregation_study.geometry_rows([str(dump)], type_of_a, tables["segregation"]["cut_fraction"],
+                                                  n_shuffles=n_shuffles)
+        config_ = grid[heap_row["key"]]
+        frames.append(rows.assign(key=heap_row["key"], seed=int(heap_row["seed"]),
+                                  density_ratio=config_["density_ratio"], sliding_friction=config_["sliding_friction"]))
+    out = pd.concat(frames, ignore_index=True)
+    out["Cs_remainder"] = out["Cs"] - out["Cs_depth_mean"]
+    return out
+
+
+def friction_decomposition(geometry: pd.DataFrame) -> pd.DataFrame:
+    """Whether the sliding friction's effect on Cs is composition or shape.
+
+    ``geometry``: :func:`grid_geometry`'s rows. For each of :data:`FRICTION_QUANTITIES` (per
+    estimator where it has one), the per-seed OLS coefficient of the sliding friction in
+    ``q ~ 1 + ratio + friction`` over the density ratios above 1 (the claims' design: seeds are
+    shared packings, so the seed is the replicate), its mean with a two-sided 95 % t interval over
+    seeds and the p-value of "no effect". A heap refused by the geometry (no core) has no Cs, and a
+    seed missing any configuration is left out (``n_seeds``). Raises ``ValueError`` with fewer than
+    two complete seeds or fewer than two friction levels.
+    """
+    above = geometry[geometry["density_ratio"] > 1]
+    if above["sliding_friction"].nunique() < 2:
+        raise ValueError("the friction decomposition needs at least two sliding frictions among ratios above 1")
+    n_configs = above["key"].nunique()
+    rows = []
+    for estimator, sub in above.groupby("estimator", sort=False):
+        for quantity, (kind, meaning) in FRICTION_QUANTITIES.items():
+            frame = sub[["seed", "key", "density_ratio", "sliding_friction", quantity]].dropna()
+            complete = frame.groupby("seed")["key"].nunique() == n_configs
+            frame = frame[frame["seed"].isin(complete[complete].index)]
+            n = frame["seed"].nunique()
+            entry = {"estimator": estimator if kind == "estimator" else "heap", "quantity": quantity,
+                     "meaning": meaning, "n_seeds": n, "n_configurations": n_configs}
+            if n < 2:
+                rows.append({**entry, "per_unit_friction": math.nan, "ci95_low": math.nan, "ci95_high": math.nan,
+                             "p_value": math.nan, "note": f"{n} complete seed(s): no interval"})
+                continue
+            regressors = ["density_ratio", "sliding_friction"] if frame["density_ratio"].nunique() >= 2 \
+                else ["sliding_friction"]
+            _, beta = stats.block_coefficients(frame[regressors].to_numpy(), frame[quantity].to_numpy(),
+                                               frame["seed"].to_numpy())
+            coefficient = beta[:, len(regressors)]
+            mean, half = mean_ci95(coefficient)
+            sd = np.std(coefficient, ddof=1)
+            t = mean / (sd / math.sqrt(n)) if sd > 0 else math.inf
+            rows.append({**entry, "per_unit_friction": mean, "ci95_low": mean - half, "ci95_high": mean + half,
+                         "p_value": float(2 * scipy_stats.t.sf(abs(t), n - 1)), "note": ""})
+    out = pd.DataFrame(rows)
+    # heap-level quantities are the same for every estimator: keep one row each
+    return out.drop_duplicates(subset=["estimator", "quantity"]).reset_index(drop=True)
+
+
+def plot_friction_decomposition(table: pd.DataFrame, path: Path) -> None:
+    """The friction coefficient of Cs and of its parts per estimator, and of the composition by depth."""
+    plt = _pyplot()
+    cs_rows = table[table["estimator"] != "heap"]
+    heap_rows_ = table[table["quantity"].str.startswith("sand_shell")]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    labels = {"Cs": "Cs", "Cs_depth_mean": "depth profile\nthrough the shape", "Cs_remainder": "remainder\n(radial)",
+              "Cs_shuffle_mean": "shape alone\n(shuffled)"}
+    estimators = list(dict.fromkeys(cs_rows["estimator"]))
+    for j, estimator in enumerate(estimators):
+        sub = cs_rows[cs_rows["estimator"] == estimator].set_index("quantity").reindex(list(labels))
+        x = np.arange(len(labels)) + 0.8 * (j - (len(estimators) - 1) / 2) / max(len(estimators), 1)
+        axes[0].errorbar(x, sub["per_unit_friction"], yerr=[sub["per_unit_friction"] - sub["ci95_low"],
+                         sub["ci95_high"] - sub["per_unit_friction"]], fmt="o", capsize=3, label=estimator)
+    axes[0].axhline(0, color="k", lw=0.8)
+    axes[0].set_xticks(np.arange(len(labels)), list(labels.values()))
+    axes[0].set(ylabel="dCs / d(sliding friction), per unit", title="Cs and its parts (95 % over seeds)")
+    axes[0].legend(fontsize=8)
+    x = np.arange(len(heap_rows_))
+    axes[1].errorbar(x, heap_rows_["per_unit_friction"], yerr=[heap_rows_["per_unit_friction"] - heap_rows_["ci95_low"],
+                     heap_rows_["ci95_high"] - heap_rows_["per_unit_friction"]], fmt="s", capsize=3, color="C3")
+    axes[1].axhline(0, color="k", lw=0.8)
+    axes[1].set_xticks(x, [f"{k}-{k + 1} d" for k in range(len(heap_rows_))])
+    axes[1].set(xlabel="depth below the free surface (mean diameters)", ylabel="d(fraction of A) / d(friction)",
+                title="Composition by depth (independent of R)")
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.parametric_study")
     sub = parser.add_subparsers(dest="step", required=True)
-    for name in ("heap", "summarize"):
+    for name in ("heap", "summarize", "friction_geometry"):
         p = sub.add_parser(name)
         p.add_argument("--scale", default="default")
         p.add_argument("--root", default=".")
@@ -530,11 +650,24 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["heap"].add_argument("--out", required=True)
     sub.choices["summarize"].add_argument("--heaps", nargs="+", required=True)
     sub.choices["summarize"].add_argument("--outdir", required=True)
+    sub.choices["friction_geometry"].add_argument("--heaps", nargs="+", required=True)
+    sub.choices["friction_geometry"].add_argument("--out", required=True)
+    sub.choices["friction_geometry"].add_argument("--geometry", required=True)
+    sub.choices["friction_geometry"].add_argument("--figure")
+    sub.choices["friction_geometry"].add_argument("--shuffles", type=int, default=200)
     args = parser.parse_args(argv)
     try:
         tables = config.load_tables(args.root, args.scale)
         if args.step == "heap":
             write_json(run_heap(tables, args.key, args.seed, Path(args.runs)), args.out)
+        elif args.step == "friction_geometry":
+            geometry = grid_geometry(tables, heap_rows(args.heaps), args.shuffles)
+            write_csv(geometry, args.geometry)
+            table = friction_decomposition(geometry)
+            write_csv(table, args.out)
+            if args.figure:
+                plot_friction_decomposition(table, Path(args.figure))
+            print(table.to_string(index=False))
         else:
             summarize(tables, args.heaps, Path(args.outdir))
     except (config.TableError, ValueError, KeyError, OSError) as err:

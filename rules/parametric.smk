@@ -26,9 +26,16 @@ PARAMETRIC_CAPTIONS = then_captions(*(
     for name, template in PARAMETRIC_FIGURES.items()))
 
 
+# the friction decomposition needs two sliding frictions among the density ratios above 1
+PARAMETRIC_GRID = [c for c in PARAMETRIC_CONFIGS if c["study"] == "density_friction"]
+FRICTION_GEOMETRY = len({c["sliding_friction"] for c in PARAMETRIC_GRID if c["density_ratio"] > 1}) >= 2
+
+
 def parametric_outputs():
+    friction = [f"{OUT}/parametric/friction_geometry.csv", caption_of(f"{OUT}/parametric/friction_geometry.png")]
     return [*(f"{OUT}/parametric/{name}.csv" for name in PARAMETRIC_TABLES), *report_tables("parametric"),
-            *(caption_of(f"{OUT}/parametric/{name}.png") for name in PARAMETRIC_FIGURES)]
+            *(caption_of(f"{OUT}/parametric/{name}.png") for name in PARAMETRIC_FIGURES),
+            *(friction if FRICTION_GEOMETRY else [])]
 
 
 rule parametric_heap:
@@ -78,3 +85,24 @@ rule parametric_summary:
         "{PYTHON} -m post.parametric_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
         " --outdir {OUT}/parametric > {log} 2>&1"
         + PARAMETRIC_CAPTIONS
+
+
+rule parametric_friction_geometry:
+    """Whether the friction effect on Cs is composition or heap shape: the segregation study's geometry
+    record of every density-friction heap, and the friction coefficient of Cs's parts."""
+    output:
+        table=f"{OUT}/parametric/friction_geometry.csv",
+        geometry=f"{OUT}/parametric/grid_geometry.csv",
+        figure=captioned(f"{OUT}/parametric/friction_geometry.png", "Parametric"),
+        caption=caption_of(f"{OUT}/parametric/friction_geometry.png"),
+    input:
+        [f"{OUT}/parametric/heaps/{c['key']}/seed{seed}.json" for c in PARAMETRIC_GRID for seed in PARAMETRIC_SEEDS],
+    params:
+        cut_fraction=TABLES["segregation"]["cut_fraction"],
+    log:
+        f"{OUT}/logs/parametric/friction_geometry.log",
+    shell:
+        "{PYTHON} -m post.parametric_study friction_geometry --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        " --out {output.table} --geometry {output.geometry} --figure {output.figure} > {log} 2>&1"
+        + then_captions(caption_command("parametric_friction_geometry.rst", "{output.caption}",
+                                        friction_geometry="{output.table}"))
