@@ -4,7 +4,7 @@ Usage (from the project root)::
 
     .venv/bin/python benchmarks/bench_dip.py [--width 5184] [--height 3456]
                                              [--repeat 5] [--threshold 0.35|otsu]
-                                             [--background blue|hue]
+                                             [--background hue|paper]
 
 Generates a synthetic heap photograph (tests/synthetic_photo.py), writes it as
 PNG and JPEG to a temporary directory, times reading each file
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
     p.add_argument("--height", type=int, default=3456)
     p.add_argument("--repeat", type=int, default=5)
     p.add_argument("--threshold", default="0.35")
-    p.add_argument("--background", default="blue", choices=("blue", "hue"))
+    p.add_argument("--background", default="hue", choices=("hue", "paper", "blue"))
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args(argv)
     thr = "otsu" if a.threshold == "otsu" else float(a.threshold)

@@ -18,8 +18,8 @@ heap:
   particle_diameters: [1.54e-3, 1.655e-3, 1.77e-3, 1.885e-3, 2.0e-3]   # m, equal numbers per size
   contact: {model: hertz, rolling: epsd2}
   restitution_mapping: calibrated     # paper | calibrated (results/restitution/calibration.csv)
-  # Cost shortcuts, each accepted by the paired equivalence study (decks/equivalence.yaml, whose
-  # reference undoes them; results/equivalence/heap_shortcuts.csv):
+  # Cost shortcuts, each tested by the paired equivalence study (decks/equivalence.yaml, whose
+  # reference undoes them; results/equivalence/heap_shortcuts.csv); only the bins are in:
   timestep:
     # of the smallest particle's Rayleigh time. 0.2 was tested and left out: its powered test (18 new
     # pairs per case) passed 15 of 16, the sand heap's laboratory angle not resolved
@@ -31,7 +31,10 @@ heap:
   # step). Left out (null): capped alone, the mixture's Cs was not resolved within 0.03 of the
   # reference at 6 seeds (results/equivalence/bisect.csv; README, equivalence study).
   youngs_modulus_cap: null
-  neighbor_bins: cutoff               # cutoff | half_cutoff (LIGGGHTS's default): bin size of the neighbour search
+  # cutoff | half_cutoff (LIGGGHTS's default): bin size of the neighbour search. In on a trajectory
+  # test (the same forces until round-off); its paired test is 14 of 16 at 6 pairs, the laboratory
+  # angle not resolved (README, equivalence study).
+  neighbor_bins: cutoff
   insertion_clearance: 1.0e-3         # m, insertion region inside the funnel walls
   min_insert_fraction: 0.97           # fewer inserted particles than this fraction fails the run
   base_radius: 0.15                   # m, the glass base disc; particles rolling off it are removed and counted
@@ -41,7 +44,7 @@ heap:
   discharge: {rest_speed: 0.003, min_time: 0.2, max_time: 8.0}
 
 # Rolling friction calibrated by root-finding over heaps (mean over the scale's seeds) so that the
-# circle-slicing angle matches the measured angle. Only cases with a measured angle can be
+# angle read by the measurement's own operator (decks/measured/repose.yaml: `operator`) matches it. Only cases with a measured angle can be
 # calibrated: the paper's Table 2 (rubber, mixture) is missing, so rubber keeps Table 1's value and
 # the mixture's angle is reported as a prediction.
 calibration:

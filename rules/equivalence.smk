@@ -44,8 +44,8 @@ rule pair_rules:
 
 
 # One shortcut with the pairs power.csv asks for (decks/equivalence.yaml, powered):
-# `snakemake --cores 2 powered` (at the default scale 24 pairs of sand and mixture, about 2 h; the
-# equivalence target's 6 reference pairs and the bisection's mixture heaps reused).
+# `snakemake --cores 2 powered` (at the default scale 18 new pairs of sand and mixture, seeds 6-23,
+# about 100 min; the pilots' seeds are left out: reusing pairs already judged is a second look).
 rule powered:
     input:
         f"{OUT}/equivalence/powered.csv",

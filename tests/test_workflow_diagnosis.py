@@ -5,9 +5,9 @@ test) must be diagnosed as such, its exponent recovered within the reported inte
 held-out gain of at least 2; a dataset planted with nothing must name no cause. The planted
 magnitude is the smallest of the measured power table (README, "Measured-data diagnosis", from
 ``python -m post.diagnosis_study power``) at which every one of its 10 datasets met all three
-conditions (named, truth inside the interval, gain >= 2): 0.12 (at 0.08: 7 of 10).
-Drops cost seconds, heaps at least half a minute each (README: a heap candidate's power table waits
-for cheaper heaps), so these datasets hold drop-test measurements only.
+conditions (named, truth inside the interval, gain >= 2): 0.12 (at 0.08: 5 of 10).
+Drops cost seconds, heaps at least half a minute each (README: a heap candidate's power table has
+not run), so these datasets hold drop-test measurements only.
 """
 
 import json
