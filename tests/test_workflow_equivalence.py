@@ -27,6 +27,12 @@ pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 def smoke_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("equivalence")
     copy_project(work)
+    # the decks keep the reference's time step (only the bins differ); a larger one here makes the
+    # shortcut differ in both, so that the time-step checks below can fail
+    repose_table = work / "decks" / "repose.yaml"
+    text = repose_table.read_text()
+    assert text.count("rayleigh_fraction: 0.15") == 1, "test setup: the heap's time step moved in decks/repose.yaml"
+    repose_table.write_text(text.replace("rayleigh_fraction: 0.15", "rayleigh_fraction: 0.2"))
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2", "equivalence", "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
@@ -63,6 +69,7 @@ def test_variants_ran_different_decks_on_the_same_packings(smoke_run):
     tables = config.load_tables(smoke_run, "smoke")
     heap = tables["repose"]["heap"]
     step = lambda deck: float(next(line.split()[1] for line in deck.splitlines() if line.startswith("timestep")))  # noqa: E731
+    assert heap["timestep"]["rayleigh_fraction"] == 0.2  # the fixture's
     assert step(new) / step(ref) == pytest.approx(
         heap["timestep"]["rayleigh_fraction"] / tables["equivalence"]["reference"]["timestep"]["rayleigh_fraction"], rel=1e-9)
     assert "binsize" in new and "binsize" not in ref
@@ -72,6 +79,7 @@ def test_steps_follow_the_time_step(smoke_run):
     tables = config.load_tables(smoke_run, "smoke")
     cost = pd.read_csv(smoke_run / "results/smoke/equivalence/heap_shortcuts_cost.csv")
     step_ratio = (cost["timestep_s_shortcut"] / cost["timestep_s_reference"]).to_numpy()
+    assert step_ratio == pytest.approx(0.2 / 0.15)  # the fixture's time step against the reference's
     # the steps fall with the time step: the settling time is unchanged within 25 % (smoke heaps settle irregularly)
     assert (cost["speedup_steps"].to_numpy() > 0.75 * step_ratio).all(), cost
     assert (cost["speedup_steps"].to_numpy() < 1.25 * step_ratio).all(), cost
