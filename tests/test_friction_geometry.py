@@ -116,3 +116,16 @@ def test_grid_geometry_refuses_heaps_outside_the_grid():
     tables = config.load_tables(MAIN, "default")
     with pytest.raises(ValueError, match="density-friction grid"):
         parametric_study.grid_geometry(tables, pd.DataFrame([{"key": "nope", "seed": 0, "workdir": "x"}]))
+
+
+def test_heaps_without_a_core_give_no_number_and_the_figure_still_draws(tmp_path):
+    # smoke heaps are refused by the geometry (no core): every quantity but the shape is NaN
+    geometry = synthetic_geometry({"Cs": 0.1})
+    refused = [q for q in QUANTITIES if not q.endswith(("_mm", "_deg", "face_ratio"))]
+    geometry[refused] = np.nan
+    table = parametric_study.friction_decomposition(geometry)
+    composition = table[table["quantity"].isin(refused)]
+    assert composition["per_unit_friction"].isna().all() and (composition["n_seeds"] == 0).all()
+    assert composition["note"].str.contains("no interval").all()
+    parametric_study.plot_friction_decomposition(table, tmp_path / "figure.png")
+    assert (tmp_path / "figure.png").stat().st_size > 10_000
