@@ -2,7 +2,8 @@
 
     python -m post.parametric_study heap      --scale S --key K --seed N --runs DIR --out JSON
     python -m post.parametric_study summarize --scale S --heaps JSON... --outdir DIR
-    python -m post.parametric_study friction_geometry --scale S --heaps JSON... --out CSV --geometry CSV [--figure PNG]
+    python -m post.parametric_study friction_geometry --scale S --heaps JSON... --out CSV --geometry CSV
+                                              [--levels CSV] [--figure PNG] [--shuffles N]
 
 A heap is one configuration (a pair of ingredients, ``post.parametric``) and one seed. Its
 segregation coefficient Cs (Eq. 5) is that of ingredient A: the paper defines W_I and W_O as
@@ -520,15 +521,19 @@ def summarize(tables: dict, heap_jsons: list[str], outdir: Path) -> dict[str, pd
 
 
 #: What the friction decomposition regresses on the sliding friction: column -> (kind, meaning).
-#: Per estimator: Cs, Cs the depth profile alone makes through the heap's shape (labels shuffled
-#: within depth shells), the remainder (radial segregation beyond the depth profile), the shape's
-#: own Cs (labels shuffled over the heap). Per heap: composition by depth below the free surface
-#: (independent of R) and the shape.
+#: Per estimator, Cs and its parts: the depth profile (the share of A per depth stratum below the
+#: free surface) read through the heap's regions (``Cs_depth``), split by counterfactual swaps
+#: within a seed and density ratio into the shape's channel (the lowest friction's profile read
+#: through this heap) and the profile's channel (this heap's profile read through the lowest
+#: friction's heap), the remainder (core-ring contrast at equal depth) and a null control. Per heap:
+#: composition by depth (independent of R) and the shape.
 FRICTION_QUANTITIES = {
     "Cs": ("estimator", "Cs"),
-    "Cs_depth_mean": ("estimator", "Cs of the depth profile alone through this shape"),
-    "Cs_remainder": ("estimator", "Cs minus the depth profile's: radial segregation beyond depth"),
-    "Cs_shuffle_mean": ("estimator", "Cs of the shape alone (labels shuffled)"),
+    "Cs_depth": ("estimator", "depth profile read through this heap's regions"),
+    "Cs_shape_channel": ("estimator", "lowest friction's depth profile read through this heap (shape's channel)"),
+    "Cs_profile_channel": ("estimator", "this heap's depth profile read through the lowest friction's heap (profile's channel)"),
+    "Cs_remainder": ("estimator", "Cs minus the depth profile's: core-ring contrast at equal depth"),
+    "Cs_shuffle_mean": ("estimator", "null control: labels shuffled over the heap (0 by construction)"),
     "sand_shell0": ("heap", "A fraction 0-1 diameters below the free surface"),
     "sand_shell1": ("heap", "A fraction 1-2 diameters below the free surface"),
     "sand_shell2": ("heap", "A fraction 2-3 diameters below the free surface"),
@@ -542,56 +547,105 @@ FRICTION_QUANTITIES = {
 
 def grid_geometry(tables: dict, heaps: pd.DataFrame, n_shuffles: int = 200) -> pd.DataFrame:
     """The segregation study's geometry record (``post.segregation_study.geometry_rows``) of every
-    density-friction heap, ingredient A counted as "sand": one row per heap and estimator, with
-    ``key``, ``density_ratio``, ``sliding_friction`` and ``Cs_remainder`` (Cs minus the depth-only Cs)."""
-    from post import segregation_study
+    density-friction heap, ingredient A counted as "sand", and the depth-profile counterfactuals.
+
+    ``heaps``: rows with ``key``, ``seed``, ``workdir`` (the heap's run directory, holding
+    ``final.vtk``). Returns one row per heap and estimator with ``key``, ``density_ratio``,
+    ``sliding_friction`` and the :data:`FRICTION_QUANTITIES` columns. The swaps pair each heap with
+    the heap of the same seed and density ratio at the lowest sliding friction among ``heaps`` (its
+    own reference there, where both channels equal ``Cs_depth``). A heap without a core has NaN
+    Cs parts (its shape columns stay). Raises ``ValueError`` when no heap belongs to the grid.
+    """
+    from post import segregation_geometry, segregation_study
 
     grid = {c["key"]: c for c in study_configurations(tables) if c["study"] == "density_friction"}
     chosen = heaps[heaps["key"].isin(grid)]
     if chosen.empty:
         raise ValueError("no heap of the density-friction grid among the heaps given")
+    cut = tables["segregation"]["cut_fraction"]
     # a deck numbers the particle types in the composition's order from 1 (post.heap.heap_context)
     type_of_a = list(parametric.COMPOSITION).index("A") + 1
-    frames = []
+    frames, strata_of = [], {}
     for _, heap_row in chosen.iterrows():
         dump = Path(heap_row["workdir"]) / "final.vtk"
-        rows, _ = segregation_study.geometry_rows([str(dump)], type_of_a, tables["segregation"]["cut_fraction"],
-                                                  n_shuffles=n_shuffles)
+        rows, _ = segregation_study.geometry_rows([str(dump)], type_of_a, cut, n_shuffles=n_shuffles)
         config_ = grid[heap_row["key"]]
-        frames.append(rows.assign(key=heap_row["key"], seed=int(heap_row["seed"]),
+        seed = int(heap_row["seed"])
+        frames.append(rows.assign(group=heap_row["key"], key=heap_row["key"], seed=seed,
                                   density_ratio=config_["density_ratio"], sliding_friction=config_["sliding_friction"]))
+        positions, radii, type_ids = repose.read_dump(dump)
+        in_heap = repose.split_heap(positions, radii)
+        p, r, is_a = positions[in_heap], radii[in_heap], type_ids[in_heap] == type_of_a
+        try:
+            _, _, kept, weights, strata = segregation_geometry.truncated_strata(p, r, cut_fraction=cut)
+        except segregation_geometry.NoCoreError:
+            continue
+        n_strata = int(strata.max()) + 1
+        strata_of[(seed, heap_row["key"])] = (weights, strata, segregation_geometry.depth_profile(strata, is_a[kept], n_strata))
     out = pd.concat(frames, ignore_index=True)
-    out["Cs_remainder"] = out["Cs"] - out["Cs_depth_mean"]
+    parts = {column: np.full(len(out), np.nan) for column in ("Cs_depth", "Cs_shape_channel", "Cs_profile_channel")}
+    for (seed, ratio), group in out.groupby(["seed", "density_ratio"]):
+        reference_key = group.loc[group["sliding_friction"].idxmin(), "key"]
+        reference = strata_of.get((seed, reference_key))
+        for key, rows in group.groupby("key"):
+            own = strata_of.get((seed, key))
+            if own is None:
+                continue
+            weights, strata, profile = own
+            depth = segregation_geometry.profile_cs(weights, strata, profile)
+            if reference is None or len(reference[2]) != len(profile):
+                shape_channel = profile_channel = {name: math.nan for name in depth}
+            else:
+                shape_channel = segregation_geometry.profile_cs(weights, strata, reference[2])
+                profile_channel = segregation_geometry.profile_cs(reference[0], reference[1], profile)
+            for index, estimator in zip(rows.index, rows["estimator"]):
+                parts["Cs_depth"][index] = depth[estimator]
+                parts["Cs_shape_channel"][index] = shape_channel[estimator]
+                parts["Cs_profile_channel"][index] = profile_channel[estimator]
+    for column, values in parts.items():
+        out[column] = values
+    out["Cs_remainder"] = out["Cs"] - out["Cs_depth"]
     return out
 
 
+def _complete_seeds(frame: pd.DataFrame, n_configs: int) -> pd.DataFrame:
+    """The rows of the seeds whose every configuration has a heap with a core (one seed set for every row)."""
+    cored = frame[frame["has_core"] == True]  # noqa: E712  (NaN for a heap without a record)
+    complete = cored.groupby("seed")["key"].nunique() == n_configs
+    return frame[frame["seed"].isin(complete[complete].index)]
+
+
 def friction_decomposition(geometry: pd.DataFrame) -> pd.DataFrame:
-    """Whether the sliding friction's effect on Cs is composition or shape.
+    """How the sliding friction moves Cs and its parts.
 
     ``geometry``: :func:`grid_geometry`'s rows. For each of :data:`FRICTION_QUANTITIES` (per
     estimator where it has one), the per-seed OLS coefficient of the sliding friction in
     ``q ~ 1 + ratio + friction`` over the density ratios above 1 (the claims' design: seeds are
     shared packings, so the seed is the replicate), its mean with a two-sided 95 % t interval over
-    seeds and the p-value of "no effect". A heap refused by the geometry (no core) has no Cs, and a
-    seed missing any configuration is left out (``n_seeds``). Raises ``ValueError`` with fewer than
-    two complete seeds or fewer than two friction levels.
+    seeds, the p-value of "no effect" and Holm's adjustment over every row of the table (the rows
+    are descriptive: no row is a claim by itself). Every row uses the same seeds: those whose every
+    configuration has a heap with a core (``n_seeds``). With fewer than two such seeds the rows have
+    no number (``note``). Raises ``ValueError`` with fewer than two friction levels among ratios
+    above 1.
     """
     above = geometry[geometry["density_ratio"] > 1]
     if above["sliding_friction"].nunique() < 2:
         raise ValueError("the friction decomposition needs at least two sliding frictions among ratios above 1")
     n_configs = above["key"].nunique()
+    used = _complete_seeds(above, n_configs)
+    n = used["seed"].nunique()
     rows = []
-    for estimator, sub in above.groupby("estimator", sort=False):
+    # without a complete seed every row is still listed, with no number
+    groups = list(used.groupby("estimator", sort=False)) if n else [(e, used) for e in above["estimator"].unique()]
+    for estimator, sub in groups:
         for quantity, (kind, meaning) in FRICTION_QUANTITIES.items():
-            frame = sub[["seed", "key", "density_ratio", "sliding_friction", quantity]].dropna()
-            complete = frame.groupby("seed")["key"].nunique() == n_configs
-            frame = frame[frame["seed"].isin(complete[complete].index)]
-            n = frame["seed"].nunique()
             entry = {"estimator": estimator if kind == "estimator" else "heap", "quantity": quantity,
                      "meaning": meaning, "n_seeds": n, "n_configurations": n_configs}
-            if n < 2:
+            frame = sub[["seed", "key", "density_ratio", "sliding_friction", quantity]]
+            if n < 2 or frame[quantity].isna().any():
                 rows.append({**entry, "per_unit_friction": math.nan, "ci95_low": math.nan, "ci95_high": math.nan,
-                             "p_value": math.nan, "note": f"{n} complete seed(s): no interval"})
+                             "p_value": math.nan,
+                             "note": f"{n} complete seed(s): no interval" if n < 2 else "a part is missing on a heap"})
                 continue
             regressors = ["density_ratio", "sliding_friction"] if frame["density_ratio"].nunique() >= 2 \
                 else ["sliding_friction"]
@@ -600,12 +654,29 @@ def friction_decomposition(geometry: pd.DataFrame) -> pd.DataFrame:
             coefficient = beta[:, len(regressors)]
             mean, half = mean_ci95(coefficient)
             sd = np.std(coefficient, ddof=1)
-            t = mean / (sd / math.sqrt(n)) if sd > 0 else math.inf
+            if sd > 0:
+                p_value = float(2 * scipy_stats.t.sf(abs(mean) / (sd / math.sqrt(n)), n - 1))
+            else:  # every seed the same slope: certain, unless that slope is 0
+                p_value = 1.0 if mean == 0 else 0.0
             rows.append({**entry, "per_unit_friction": mean, "ci95_low": mean - half, "ci95_high": mean + half,
-                         "p_value": float(2 * scipy_stats.t.sf(abs(t), n - 1)), "note": ""})
+                         "p_value": p_value, "note": ""})
     out = pd.DataFrame(rows)
     # heap-level quantities are the same for every estimator: keep one row each
-    return out.drop_duplicates(subset=["estimator", "quantity"]).reset_index(drop=True)
+    out = out.drop_duplicates(subset=["estimator", "quantity"]).reset_index(drop=True)
+    tested = out["p_value"].notna()
+    out["p_holm"] = math.nan
+    if tested.any():
+        out.loc[tested, "p_holm"] = stats.holm(out.loc[tested, "p_value"].to_numpy())
+    return out
+
+
+def friction_levels(geometry: pd.DataFrame) -> pd.DataFrame:
+    """Mean over the density ratios above 1 and the seeds of Cs and its parts, per estimator and
+    sliding friction (the levels the slopes of :func:`friction_decomposition` connect)."""
+    above = geometry[geometry["density_ratio"] > 1]
+    used = _complete_seeds(above, above["key"].nunique())
+    columns = [q for q, (kind, _) in FRICTION_QUANTITIES.items() if kind == "estimator"]
+    return used.groupby(["estimator", "sliding_friction"], sort=False)[columns].mean().reset_index()
 
 
 def plot_friction_decomposition(table: pd.DataFrame, path: Path) -> None:
@@ -613,9 +684,10 @@ def plot_friction_decomposition(table: pd.DataFrame, path: Path) -> None:
     plt = _pyplot()
     cs_rows = table[table["estimator"] != "heap"]
     heap_rows_ = table[table["quantity"].str.startswith("sand_shell")]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
-    labels = {"Cs": "Cs", "Cs_depth_mean": "depth profile\nthrough the shape", "Cs_remainder": "remainder\n(radial)",
-              "Cs_shuffle_mean": "shape alone\n(shuffled)"}
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.4), constrained_layout=True, gridspec_kw={"width_ratios": [2.2, 1]})
+    labels = {"Cs": "Cs", "Cs_depth": "depth profile\nthrough the regions", "Cs_shape_channel": "its shape\nchannel",
+              "Cs_profile_channel": "its profile\nchannel", "Cs_remainder": "remainder\n(equal depth)",
+              "Cs_shuffle_mean": "null control\n(shuffled)"}
     estimators = list(dict.fromkeys(cs_rows["estimator"]))
     for j, estimator in enumerate(estimators):
         sub = cs_rows[cs_rows["estimator"] == estimator].set_index("quantity").reindex(list(labels))
@@ -654,6 +726,7 @@ def main(argv: list[str] | None = None) -> int:
     sub.choices["friction_geometry"].add_argument("--out", required=True)
     sub.choices["friction_geometry"].add_argument("--geometry", required=True)
     sub.choices["friction_geometry"].add_argument("--figure")
+    sub.choices["friction_geometry"].add_argument("--levels")
     sub.choices["friction_geometry"].add_argument("--shuffles", type=int, default=200)
     args = parser.parse_args(argv)
     try:
@@ -665,6 +738,8 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(geometry, args.geometry)
             table = friction_decomposition(geometry)
             write_csv(table, args.out)
+            if args.levels:
+                write_csv(friction_levels(geometry), args.levels)
             if args.figure:
                 plot_friction_decomposition(table, Path(args.figure))
             print(table.to_string(index=False))

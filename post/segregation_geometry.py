@@ -60,6 +60,9 @@ __all__ = [
     "region_weights",
     "fractions_from_weights",
     "relabel_counterfactual",
+    "depth_profile",
+    "profile_cs",
+    "truncated_strata",
     "cs_sensitivity",
     "analyse_geometry",
 ]
@@ -365,6 +368,33 @@ def relabel_counterfactual(weights: dict, is_sand, *, n_shuffles: int = 200, see
     return out
 
 
+def depth_profile(strata, is_sand, n_strata: int) -> np.ndarray:
+    """``(n_strata,)`` share of sand particles in each depth stratum (NaN where empty): the expected
+    label of a particle when labels are shuffled within strata, as :func:`relabel_counterfactual`
+    does. ``strata`` ``(N,)`` int in ``[0, n_strata)``, ``is_sand`` ``(N,)`` bool."""
+    k = np.asarray(strata, dtype=np.int64)
+    s = np.asarray(is_sand, dtype=np.float64)
+    n = np.bincount(k, minlength=n_strata).astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(n > 0, np.bincount(k, s, minlength=n_strata) / n, np.nan)
+
+
+def profile_cs(weights: dict, strata, profile) -> dict:
+    """Cs of every estimator when each particle is sand with the probability ``profile[stratum]``.
+
+    ``weights``: :func:`region_weights` of a truncated heap, ``strata`` ``(N,)`` its particles' depth
+    strata, ``profile`` ``(n_strata,)`` shares (:func:`depth_profile`), of this heap or of another:
+    with the heap's own profile this is the expectation of the within-depth shuffle's Cs (the
+    fractions' ratio aside); with another heap's profile it reads that composition by depth through
+    this heap's shape and regions. Returns ``{estimator: Cs}``; NaN where a stratum of the heap has no
+    share in ``profile``.
+    """
+    expected = np.asarray(profile, dtype=np.float64)[np.asarray(strata, dtype=np.int64)]
+    if not np.isfinite(expected).all():
+        return {name: math.nan for name in weights}
+    return {name: float(fractions_from_weights(wi, wo, expected)[2]) for name, (wi, wo) in weights.items()}
+
+
 # -------------------------------------------------------------- sensitivity
 
 
@@ -408,6 +438,24 @@ def cs_sensitivity(positions, radii, is_sand, shape: HeapShape, center=(0.0, 0.0
 # ------------------------------------------------------------------ all of it
 
 
+def truncated_strata(positions, radii, center=(0.0, 0.0), base_z: float = 0.0, *,
+                     cut_fraction: float = sg.DEFAULT_CUT_FRACTION, layer=None, pixel=None,
+                     shell_diameters: float = 1.0, n_shells: int = 6):
+    """What the labels are read through: the heap's shape, every particle's depth below the free
+    surface ``(N,)`` m, the truncated heap's mask ``(N,)``, its :func:`region_weights` and its
+    particles' depth strata (shells of ``shell_diameters`` mean diameters, the deepest one open).
+    Raises :class:`NoCoreError` for a heap without a core."""
+    p, r = sg._check(positions, radii)
+    shape = check_core(heap_shape(p, r, center, base_z, cut_fraction=cut_fraction, pixel=pixel))
+    skin = shape.mean_diameter * 2.0 if layer is None else float(layer)
+    thickness = shell_diameters * shape.mean_diameter
+    depth = depth_below_surface(p, r, center, pixel=pixel)
+    kept = sg.truncate(p, r, shape.z_cut)
+    weights = region_weights(p[kept], r[kept], shape.base_radius, shape.z_cut, center, layer=skin, pixel=pixel)
+    strata = np.minimum(np.floor(depth[kept] / thickness).astype(np.int64), n_shells - 1)
+    return shape, depth, kept, weights, strata
+
+
 def analyse_geometry(positions, radii, is_sand, center=(0.0, 0.0), base_z: float = 0.0, *,
                      cut_fraction: float = sg.DEFAULT_CUT_FRACTION, layer=None, pixel=None,
                      shell_diameters: float = 1.0, n_shells: int = 6, n_shuffles: int = 200,
@@ -428,11 +476,11 @@ def analyse_geometry(positions, radii, is_sand, center=(0.0, 0.0), base_z: float
     rows, or None).
     """
     p, r, s = sg._check(positions, radii, is_sand)
-    shape = check_core(heap_shape(p, r, center, base_z, cut_fraction=cut_fraction, pixel=pixel))
+    shape, depth, kept, weights, strata = truncated_strata(p, r, center, base_z, cut_fraction=cut_fraction,
+                                                           layer=layer, pixel=pixel, shell_diameters=shell_diameters,
+                                                           n_shells=n_shells)
     skin = shape.mean_diameter * 2.0 if layer is None else float(layer)
     thickness = shell_diameters * shape.mean_diameter
-    depth = depth_below_surface(p, r, center, pixel=pixel)
-    kept = sg.truncate(p, r, shape.z_cut)
     d = sg._axis_distance(p, center)
 
     def listed(block):
@@ -444,8 +492,6 @@ def analyse_geometry(positions, radii, is_sand, center=(0.0, 0.0), base_z: float
                                                     kept & (d < 0.5 * shape.base_radius))),
               "shells_ring": listed(shell_fractions(depth, r, s, thickness, n_shells,
                                                     kept & (d >= 0.5 * shape.base_radius) & (d < shape.base_radius)))}
-    weights = region_weights(p[kept], r[kept], shape.base_radius, shape.z_cut, center, layer=skin, pixel=pixel)
-    strata = np.minimum(np.floor(depth[kept] / thickness).astype(np.int64), n_shells - 1)
     return {
         "shape": shape.to_dict(),
         "shell_thickness": thickness,

@@ -93,6 +93,7 @@ rule parametric_friction_geometry:
     output:
         table=f"{OUT}/parametric/friction_geometry.csv",
         geometry=f"{OUT}/parametric/grid_geometry.csv",
+        levels=f"{OUT}/parametric/friction_levels.csv",
         figure=captioned(f"{OUT}/parametric/friction_geometry.png", "Parametric"),
         caption=caption_of(f"{OUT}/parametric/friction_geometry.png"),
     input:
@@ -103,6 +104,7 @@ rule parametric_friction_geometry:
         f"{OUT}/logs/parametric/friction_geometry.log",
     shell:
         "{PYTHON} -m post.parametric_study friction_geometry --root {BASEDIR} --scale {SCALE} --heaps {input}"
-        " --out {output.table} --geometry {output.geometry} --figure {output.figure} > {log} 2>&1"
+        " --out {output.table} --geometry {output.geometry} --levels {output.levels} --figure {output.figure}"
+        " > {log} 2>&1"
         + then_captions(caption_command("parametric_friction_geometry.rst", "{output.caption}",
                                         friction_geometry="{output.table}"))

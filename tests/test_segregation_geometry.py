@@ -254,3 +254,17 @@ def test_shuffled_labels_of_a_real_mixture_heap_give_cs_consistent_with_zero():
     for name in sgg.ESTIMATORS:
         block = geo["shuffle_all"][name]
         assert block["lo"] < 0.0 < block["hi"] and abs(block["mean"]) < 0.01, (name, block)
+
+
+def test_a_profile_read_through_its_own_heap_is_the_within_depth_shuffles_mean():
+    # profile_cs is the expectation of the within-depth shuffle (the counterfactual swaps build on it)
+    p, r, s = skin_heap(11)
+    _, _, kept, weights, strata = sgg.truncated_strata(p, r)
+    profile = sgg.depth_profile(strata, s[kept], int(strata.max()) + 1)
+    analytic = sgg.profile_cs(weights, strata, profile)
+    shuffled = sgg.relabel_counterfactual(weights, s[kept], n_shuffles=400, seed=3, strata=strata)
+    for name, cs in analytic.items():
+        # Monte-Carlo error of the mean of 400 shuffles, plus the ratio's small bias
+        assert abs(cs - shuffled[name]["mean"]) <= 4 * shuffled[name]["sd"] / math.sqrt(400) + 0.005, name
+    # a stratum the other profile lacks gives no number
+    assert all(math.isnan(v) for v in sgg.profile_cs(weights, strata, np.full(len(profile), np.nan)).values())
