@@ -19,7 +19,8 @@ bisect: {rayleigh_fraction: 0.2, youngs_modulus_cap: 1.0e6}   # both left out of
 # One shortcut tested with enough pairs to resolve it (`snakemake --cores 2 powered`): new pairs only,
 # the scale's seeds from equivalence.seeds (the pilots') to equivalence.powered_seeds - 1, their number
 # chosen from results/equivalence/power.csv (the power of the paired test against the number of pairs,
-# from the bisection's and the shortcut test's pilot spreads).
+# from the bisection's and the shortcut test's pilot spreads). One setting: rayleigh_fraction,
+# youngs_modulus_cap or neighbor_bins (cutoff | half_cutoff), changed from the reference.
 powered: {rayleigh_fraction: 0.2, cases: [mixture, sand]}
 
 cases: [sand, mixture]    # decks/repose.yaml cases; rolling friction: the materials table's values

@@ -42,11 +42,15 @@ COST = ("steps", "wall_time_s", "particle_steps_per_s", "timestep_s")
 
 
 SWEPT = ("rayleigh_fraction", "youngs_modulus_cap")
+#: Settings a variant may change from the reference (the swept ones and the neighbour bins), with
+#: the values each accepts.
+BINS = ("cutoff", "half_cutoff")
 
 
-def sweep_variant(setting: str, value: float) -> str:
-    """Name of the variant that sweeps one setting from the reference, e.g. ``rayleigh_fraction-0.25``."""
-    return f"{setting}-{value:g}"
+def sweep_variant(setting: str, value) -> str:
+    """Name of the variant that changes one setting from the reference, e.g. ``rayleigh_fraction-0.25``
+    or ``neighbor_bins-cutoff``."""
+    return f"{setting}-{value}" if isinstance(value, str) else f"{setting}-{value:g}"
 
 
 def sweep_variants(tables: dict) -> list[tuple[str, str, float]]:
@@ -69,7 +73,8 @@ def powered_variant(tables: dict) -> str:
 
 def procedure(tables: dict, variant: str) -> dict:
     """The heap block of one variant: the repose table's (``shortcut``), the reference's, or the
-    reference with one setting swept (``rayleigh_fraction-0.3``, ``youngs_modulus_cap-3e+05``)."""
+    reference with one setting changed (``rayleigh_fraction-0.3``, ``youngs_modulus_cap-3e+05``,
+    ``neighbor_bins-cutoff``)."""
     block = copy.deepcopy(tables["repose"]["heap"])
     if variant == "shortcut":
         return block
@@ -77,6 +82,12 @@ def procedure(tables: dict, variant: str) -> dict:
         block[key] = {**block[key], **value} if isinstance(value, dict) else value
     if variant == "reference" or pair_rule_of(variant):
         return block  # an unlike-pair variant changes the materials, not the procedure
+    if variant.startswith("neighbor_bins-"):
+        bins = variant[len("neighbor_bins-"):]
+        if bins not in BINS:
+            raise ValueError(f"unknown variant {variant!r}: neighbor_bins is one of {', '.join(BINS)}")
+        block["neighbor_bins"] = bins
+        return block
     setting = next((name for name in SWEPT if variant.startswith(f"{name}-")), None)
     try:
         value = float(variant[len(setting) + 1:]) if setting else None
@@ -84,7 +95,7 @@ def procedure(tables: dict, variant: str) -> dict:
         value = None
     if value is None or not value > 0:
         raise ValueError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)}, or "
-                         f"<setting>-<value> with a setting of {', '.join(SWEPT)})")
+                         f"<setting>-<value> with a setting of {', '.join(SWEPT)}, or neighbor_bins-<{'|'.join(BINS)}>)")
     if setting == "rayleigh_fraction":
         step = block["timestep"]
         block["timestep"] = {**step, "rayleigh_fraction": value, "rayleigh_limit": max(step["rayleigh_limit"], value)}

@@ -62,7 +62,7 @@ rule equivalence_heap:
         "templates/_contact.j2",
         restitution=lambda w: restitution_for(repose_case(w.case)["composition"]),
     wildcard_constraints:
-        variant="shortcut|reference|(rayleigh_fraction|youngs_modulus_cap)-[0-9.e+-]+|pair_rules-[a-z_]+",
+        variant="shortcut|reference|(rayleigh_fraction|youngs_modulus_cap)-[0-9.e+-]+|neighbor_bins-(cutoff|half_cutoff)|pair_rules-[a-z_]+",
     params:
         case=lambda w: repose_case(w.case),
         heap=REPOSE["heap"],

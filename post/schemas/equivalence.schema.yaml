@@ -35,6 +35,7 @@ properties:
     properties:
       rayleigh_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       youngs_modulus_cap: {type: number, exclusiveMinimum: 0}
+      neighbor_bins: {enum: [cutoff, half_cutoff]}
       cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   cases: {type: array, minItems: 1, uniqueItems: true, items: {type: string}}
   alpha: {type: number, exclusiveMinimum: 0, maximum: 0.5}
