@@ -1,7 +1,7 @@
 # DEM calibration and validation of granular mixtures: reproduces and extends Wang, Deng, Taheri,
 # "Digital image processing on segregation of rubber sand mixture".
 #
-#   snakemake --cores 2                       every study at the default scale (results/)
+#   snakemake --cores 2                       every study and the paper data's diagnosis (results/)
 #   snakemake --cores 2 --config scale=smoke  a quick preview (results/smoke/)
 #   snakemake --cores 2 repose                one study (restitution, repose, segregation, parametric)
 #   snakemake --cores 2 equivalence           the heap shortcuts against the reference decks
@@ -29,6 +29,7 @@ rule all:
         segregation_outputs(),
         parametric_outputs(),
         repose_animation_outputs(),
+        paper_diagnosis_outputs(),
     default_target: True
 
 

@@ -39,6 +39,16 @@ def diagnosis_outputs(dataset):
             ("diagnosis.json", "report.md", *(f"{figure}.caption.rst" for figure in DIAGNOSIS_FIGURES))]
 
 
+def paper_diagnosis_outputs():
+    """The default target's diagnosis: the paper's data against every candidate, where the scale's
+    diagnosis block says so (in_default_target; a smoke sand heap has no slope to diagnose).
+    With --config measured=FILE the default target leaves the diagnosis to `diagnose`: the rule
+    runs for one dataset per call."""
+    if not DIAGNOSIS_SCALE["in_default_target"] or "measured" in config or CANDIDATES:
+        return []
+    return diagnosis_outputs(MEASURED.dataset)
+
+
 rule diagnose:
     """The diagnosis of --config measured=FILE (default: the paper's data)."""
     input:

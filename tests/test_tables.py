@@ -115,3 +115,21 @@ def test_duplicated_yaml_key_is_an_error(tmp_path):
     path.write_text("a: 1\na: 2\n")
     with pytest.raises(tables.TableError, match="duplicated key 'a'"):
         tables.load_yaml(path)
+
+
+@pytest.mark.parametrize("scale, diagnosed", [("default", True), ("smoke", False)])
+def test_the_default_target_diagnoses_the_papers_data_where_the_scale_says(project_copy, scale, diagnosed):
+    # the scale's diagnosis.in_default_target decides; a smoke sand heap has no slope to diagnose
+    flag = config.load_tables(project_copy, scale)["scale"]["diagnosis"]["in_default_target"]
+    assert flag is diagnosed
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--config", f"scale={scale}"],
+                          cwd=project_copy, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = "results" if scale == "default" else f"results/{scale}"
+    assert (f"{out}/diagnosis/paper/diagnosis.json" in proc.stdout) is diagnosed
+    # a named dataset is diagnosed by `diagnose`, never silently by the default target
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--config", f"scale={scale}",
+                           "measured=decks/measured/paper.yaml"], cwd=project_copy, capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "diagnosis/paper/diagnosis.json" not in proc.stdout

@@ -30,4 +30,5 @@ diagnosis:
   design_points: 4     # spaced over each candidate's range, plus the baseline
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
   heap_proposals: false
+  in_default_target: true   # the paper's data against every candidate at 12,000 particles
   size_check_particles: null   # already the paper's heap size

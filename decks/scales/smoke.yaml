@@ -30,4 +30,5 @@ diagnosis:
   design_points: 4     # spaced over each candidate's range, plus the baseline
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
   heap_proposals: false
+  in_default_target: false   # a 1500-particle sand heap has no slope: no angle to diagnose
   size_check_particles: 3000   # the smoke heaps' size check (twice the particles)

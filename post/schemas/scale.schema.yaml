@@ -58,7 +58,7 @@ properties:
   diagnosis:
     type: object
     additionalProperties: false
-    required: [particles, seeds, ranks, design_points, replicates, heap_proposals]
+    required: [particles, seeds, ranks, design_points, replicates, heap_proposals, in_default_target]
     properties:
       particles: {type: integer, minimum: 10, description: per heap of the diagnosis (its baseline, design and synthetic data)}
       seeds: {type: integer, minimum: 2, description: seeds per design point and of the baseline (a spread needs two)}
@@ -66,6 +66,7 @@ properties:
       design_points: {type: integer, minimum: 4, description: "points spaced over each candidate's range, the baseline added unless it is one of them (a quadratic surrogate and its lack-of-fit test need 4)"}
       replicates: {type: integer, minimum: 2, description: simulations averaged into one synthetic measured value (the laboratory's repetitions)}
       heap_proposals: {type: boolean, description: simulate decks/diagnosis.yaml's proposed rubber fractions for next_measurement (heaps; drops always)}
+      in_default_target: {type: boolean, description: "the default target (snakemake --cores 2) also diagnoses the paper's data (decks/measured/paper.yaml) against every candidate; false where the scale's heaps have no slope"}
       size_check_particles:
         type: [integer, "null"]
         minimum: 10
