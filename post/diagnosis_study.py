@@ -534,7 +534,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               "statistic": "log10 Bayes factor against the baseline, uniform prior over the range",
                               "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
                               "design": per_candidate[r.name]["design"].describe(),
-                              "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"])}
+                              "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"]),
+                              # in-sample, at the fitted value: how much of the baseline's misfit the
+                              # candidate can remove at all (the held-out gain says whether it predicts)
+                              "chi2_fitted": fitted_residuals(r.name)["chi2"]}
                      for r in results},
         "candidates_tried": list(exts),
         "size_check": size_check,
@@ -655,11 +658,13 @@ def report(d: dict) -> str:
     elif d.get("size_check") is None:
         lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
-              "| candidate | fitted value | 95 % interval | log10 BF | held-out gain |", "|---|---|---|---|---|"]
+              f"chi2 fitted: over all {b['dof']} measurements at the fitted value (the baseline's {b['chi2']:.1f}).", "",
+              "| candidate | fitted value | 95 % interval | chi2 fitted | log10 BF | held-out gain |",
+              "|---|---|---|---|---|---|"]
     for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):
         gain = "n/a" if ev["heldout_gain"] is None else f"{ev['heldout_gain']:.2f}"
         lines.append(f"| {name} | {ev['value']:.4g} | [{ev['ci95'][0]:.4g}, {ev['ci95'][1]:.4g}] "
-                     f"({ev['interval_kind']}) | {ev['log10_bayes']:+.2f} | {gain} |")
+                     f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} | {ev['log10_bayes']:+.2f} | {gain} |")
     if d["gain"]:
         g = d["gain"]
         fmt = lambda x: "n/a" if x is None else f"{x:.3g}"

@@ -65,6 +65,8 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
     assert low <= PLANTED_EXPONENT <= high
     assert d["gain"]["ratio"] >= 2.0
     assert d["extended"]["chi2"] < d["baseline"]["chi2"]
+    # the named candidate's own in-sample chi-square is the extended model's
+    assert d["evidence"]["speed_dependent_restitution"]["chi2_fitted"] == pytest.approx(d["extended"]["chi2"])
     for key in ("dataset", "named_cause", "reason", "parameter", "baseline", "extended", "gain", "evidence",
                 "next_measurement", "n_dem_runs"):
         assert key in d
