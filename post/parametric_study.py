@@ -568,14 +568,14 @@ def grid_geometry(tables: dict, heaps: pd.DataFrame, n_shuffles: int = 200) -> p
     frames, strata_of = [], {}
     for _, heap_row in chosen.iterrows():
         dump = Path(heap_row["workdir"]) / "final.vtk"
-        rows, _ = segregation_study.geometry_rows([str(dump)], type_of_a, cut, n_shuffles=n_shuffles)
         config_ = grid[heap_row["key"]]
         seed = int(heap_row["seed"])
-        frames.append(rows.assign(group=heap_row["key"], key=heap_row["key"], seed=seed,
-                                  density_ratio=config_["density_ratio"], sliding_friction=config_["sliding_friction"]))
-        positions, radii, type_ids = repose.read_dump(dump)
-        in_heap = repose.split_heap(positions, radii)
-        p, r, is_a = positions[in_heap], radii[in_heap], type_ids[in_heap] == type_of_a
+        # one read per heap: its geometry record and its depth strata come from the same arrays
+        p, r, is_a = segregation_study.heap_particles(dump, type_of_a)
+        rows, _ = segregation_study.heap_geometry_rows(p, r, is_a, cut, group=heap_row["key"], seed=seed,
+                                                       dump=str(dump), n_shuffles=n_shuffles)
+        frames.append(pd.DataFrame(rows).assign(key=heap_row["key"], density_ratio=config_["density_ratio"],
+                                                sliding_friction=config_["sliding_friction"]))
         try:
             _, _, kept, weights, strata = segregation_geometry.truncated_strata(p, r, cut_fraction=cut)
         except segregation_geometry.NoCoreError:

@@ -176,25 +176,42 @@ def geometry_rows(dumps: list[str], sand_type: int, cut_fraction: float, *,
     rows, shells = [], []
     for dump in map(Path, dumps):
         group, seed = _heap_label(dump)
-        positions, radii, type_ids = repose.read_dump(dump)
-        in_heap = repose.split_heap(positions, radii)
-        p, r, is_sand = positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
-        geo = geometry(p, r, is_sand, cut_fraction, n_shuffles=n_shuffles, seed=seed or 0)
-        for estimator in geometry_.ESTIMATORS:
-            cs = geo["shuffle_all"][estimator]["Cs_real"] if geo["has_core"] else math.nan
-            rows.append({"group": group, "seed": seed, "dump": str(dump), "n_heap": int(len(r)),
-                         "estimator": estimator, "Cs": cs, **geometry_columns(geo, estimator),
-                         "core_problem": geo["core_problem"]})
-        if not geo["has_core"]:
-            continue
-        unit = geo["shape"]["mean_diameter"]
-        for region in ("heap", "core", "ring"):
-            block = geo["shells" if region == "heap" else f"shells_{region}"]
-            for k, (lo, hi, w, n) in enumerate(zip(block["depth_lo"], block["depth_hi"], block["sand_fraction"],
-                                                   block["n"])):
-                shells.append({"group": group, "seed": seed, "region": region, "shell": k, "depth_lo_d": lo / unit,
-                               "depth_hi_d": hi / unit, "sand_fraction": math.nan if w is None else w, "n": n})
+        p, r, is_sand = heap_particles(dump, sand_type)
+        heap_rows, heap_shells = heap_geometry_rows(p, r, is_sand, cut_fraction, group=group, seed=seed,
+                                                    dump=str(dump), n_shuffles=n_shuffles)
+        rows += heap_rows
+        shells += heap_shells
     return pd.DataFrame(rows), pd.DataFrame(shells)
+
+
+def heap_particles(dump, sand_type: int):
+    """The heap body's particles of a LIGGGHTS dump: positions ``(N, 3)`` m, radii ``(N,)`` m and
+    ``(N,)`` bool, true for particles of type ``sand_type`` (scattered particles left out)."""
+    positions, radii, type_ids = repose.read_dump(dump)
+    in_heap = repose.split_heap(positions, radii)
+    return positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
+
+
+def heap_geometry_rows(p, r, is_sand, cut_fraction: float, *, group, seed, dump: str,
+                       n_shuffles: int = 200) -> tuple[list[dict], list[dict]]:
+    """:func:`geometry_rows`'s rows of one heap given as arrays (:func:`heap_particles`)."""
+    rows, shells = [], []
+    geo = geometry(p, r, is_sand, cut_fraction, n_shuffles=n_shuffles, seed=seed or 0)
+    for estimator in geometry_.ESTIMATORS:
+        cs = geo["shuffle_all"][estimator]["Cs_real"] if geo["has_core"] else math.nan
+        rows.append({"group": group, "seed": seed, "dump": dump, "n_heap": int(len(r)),
+                     "estimator": estimator, "Cs": cs, **geometry_columns(geo, estimator),
+                     "core_problem": geo["core_problem"]})
+    if not geo["has_core"]:
+        return rows, shells
+    unit = geo["shape"]["mean_diameter"]
+    for region in ("heap", "core", "ring"):
+        block = geo["shells" if region == "heap" else f"shells_{region}"]
+        for k, (lo, hi, w, n) in enumerate(zip(block["depth_lo"], block["depth_hi"], block["sand_fraction"],
+                                               block["n"])):
+            shells.append({"group": group, "seed": seed, "region": region, "shell": k, "depth_lo_d": lo / unit,
+                           "depth_hi_d": hi / unit, "sand_fraction": math.nan if w is None else w, "n": n})
+    return rows, shells
 
 
 def geometry_report(rows: pd.DataFrame, shells: pd.DataFrame) -> str:
