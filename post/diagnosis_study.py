@@ -563,7 +563,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
 
 def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdir: Path, planted: dict[str, list[float]],
-          seeds: list[int], null_seeds: list[int], observables: list[str], conditions: dict, workers: int = 1):
+          seeds: list[int], null_seeds: list[int], observables: list[str], conditions: dict, workers: int = 1,
+          candidates: list[str] | None = None):
     """How often the diagnosis names the planted cause, a wrong one, or one where none was planted.
 
     ``planted``: candidate -> magnitudes; each (candidate, magnitude, truth seed) and each null seed
@@ -571,12 +572,17 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
     any dataset. Returns (per-dataset rows, summary rows) as DataFrames and writes them as
     ``power_runs.csv`` and ``power.csv``: per candidate and magnitude the share of right causes,
     wrong causes, and of truths inside the reported 95 % interval (of the planted candidate's fit,
-    named or not); for the null the false-alarm share; with the datasets' count.
+    named or not); for the null the false-alarm share; with the datasets' count. ``candidates``: the
+    candidates each dataset is diagnosed against (default all of decks/extensions.yaml); a planted
+    candidate must be among them.
     """
     import pandas as pd
 
     from post.io import write_csv
 
+    if candidates is not None and set(planted) - set(candidates):
+        raise config.TableError(f"planted candidates {sorted(set(planted) - set(candidates))} are not among the "
+                                f"candidates diagnosed ({', '.join(candidates)}): they could never be named")
     outdir.mkdir(parents=True, exist_ok=True)
     jobs = [(c, v, k) for c, values in planted.items() for v in values for k in seeds] + [(None, None, k) for k in null_seeds]
     rows = []
@@ -591,7 +597,8 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
         tpath.write_text(yaml.safe_dump(truth, sort_keys=False))
         mpath = outdir / "synthetic" / f"{name}.yaml"
         synthesize(root, scale, tpath, restitution_csvs, runs, mpath, workers)
-        d = diagnose(root, scale, mpath, restitution_csvs, runs, outdir / "diagnoses" / name, workers, figures=False)
+        d = diagnose(root, scale, mpath, restitution_csvs, runs, outdir / "diagnoses" / name, workers, figures=False,
+                     candidates=candidates)
         ev = d["evidence"].get(cand) if cand else None
         rows.append({"dataset": name, "candidate": cand or "none", "value": value, "truth_seed": k,
                      "named_cause": d["named_cause"],
@@ -793,6 +800,10 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--null-seeds", type=int, default=10, help="truth seeds of the null (no extension)")
             p.add_argument("--observables", nargs="+", default=list(measured.DEFAULT_TRUTH_OBSERVABLES))
             p.add_argument("--drop-heights", nargs="+", type=float, default=None, help="mm (default: the truth default)")
+            p.add_argument("--rubber-fractions", nargs="+", type=float, default=None,
+                           help="heap compositions, rubber volume fractions (default: the truth default)")
+            p.add_argument("--candidates", nargs="+", default=None,
+                           help="candidates each dataset is diagnosed against (default all)")
             p.add_argument("--out", required=True, help="output directory")
         else:
             p.add_argument("--measured", required=True)
@@ -807,10 +818,11 @@ def main(argv: list[str] | None = None) -> int:
             for item in args.planted:
                 cand, _, values = item.partition("=")
                 planted[cand] = [float(v) for v in values.split(",")]
-            conditions = {"drop_height": args.drop_heights} if args.drop_heights else {}
+            conditions = {name: values for name, values in (("drop_height", args.drop_heights),
+                                                             ("rubber_fraction", args.rubber_fractions)) if values}
             _, summary = power(root, args.scale, args.restitution, Path(args.runs), Path(args.out), planted,
                                list(range(args.seeds)), list(range(args.null_seeds)), args.observables, conditions,
-                               args.workers)
+                               args.workers, candidates=args.candidates)
             print(summary.to_string(index=False))
         elif args.command == "synthesize":
             synthesize(root, args.scale, Path(args.truth), args.restitution, Path(args.runs), Path(args.out),

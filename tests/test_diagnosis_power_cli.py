@@ -1,0 +1,15 @@
+"""The power command refuses a design that could never name what it plants, before any run."""
+
+from post import diagnosis_study
+
+
+def test_a_planted_candidate_outside_the_diagnosed_ones_is_refused(root, tmp_path, capsys):
+    out = tmp_path / "power"
+    code = diagnosis_study.main(["power", "--root", str(root), "--scale", "smoke", "--restitution", "unused.csv",
+                                 "--runs", str(tmp_path / "runs"), "--out", str(out),
+                                 "--planted", "cohesion=5000", "--candidates", "polydispersity",
+                                 "--rubber-fractions", "0.5", "1.0"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "cohesion" in err and "polydispersity" in err and "never be named" in err
+    assert not out.exists() and not (tmp_path / "runs").exists()
