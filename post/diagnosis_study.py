@@ -460,7 +460,9 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
         prop_sur = [diagnosis.fit_surrogate(design.points, [values(ps, s, o) for ps in point_samples], log_x=design.log)
                     for s, o in prop_items]
-        per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur}
+        per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
+                               "design_values": [[values(ps, s, m.observable) for ps in point_samples]
+                                                 for s, m in zip(settings_of, ms)]}
     decision = diagnosis.name_cause(base, results, thresholds)
     if not results and decision.reason == diagnosis.NOT_EXPLAINED:
         decision = dataclasses.replace(decision, reason=NO_CANDIDATE_TRIED)
@@ -480,6 +482,18 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         dof = len(y) - 1
         return {"z": [float(v) for v in z], "prediction": [float(v) for v in mean], "chi2": chi2, "dof": dof,
                 "p_value": _num(float(stats.chi2.sf(chi2, dof))) if dof > 0 else None}
+
+    def moved_measurements(name):
+        """Indices of the measurements the candidate moves over its range by more than one unit of
+        their combined noise (measurement and seed-to-seed): the settings it can be held out on."""
+        design = per_candidate[name]["design"]
+        grid = (np.geomspace if design.log else np.linspace)(min(design.points), max(design.points), 61)
+        moved = []
+        for i, sur in enumerate(per_candidate[name]["surrogates"]):
+            mean, _ = sur.predict(grid)
+            if (mean.max() - mean.min()) > math.sqrt(u[i] ** 2 + base.sim_sd[i] ** 2):
+                moved.append(int(ms[i].index))
+        return moved
 
     # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
     next_m = None
@@ -537,7 +551,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"]),
                               # in-sample, at the fitted value: how much of the baseline's misfit the
                               # candidate can remove at all (the held-out gain says whether it predicts)
-                              "chi2_fitted": fitted_residuals(r.name)["chi2"]}
+                              "chi2_fitted": fitted_residuals(r.name)["chi2"],
+                              "moves": moved_measurements(r.name)}
                      for r in results},
         "candidates_tried": list(exts),
         "size_check": size_check,
@@ -553,6 +568,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         plot_residuals(out, outdir / "residuals.png")
         if results:
             plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+        plot_surrogates(results, per_candidate, out, outdir / "surrogates.png")
         plot_heldout(out, outdir / "heldout.png")
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
@@ -666,12 +682,15 @@ def report(d: dict) -> str:
         lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
               f"chi2 fitted: over all {b['dof']} measurements at the fitted value (the baseline's {b['chi2']:.1f}).", "",
-              "| candidate | fitted value | 95 % interval | chi2 fitted | log10 BF | held-out gain |",
-              "|---|---|---|---|---|---|"]
+              "moves: the measurements (#) the candidate moves by more than one unit of noise over its range; "
+              "one moved setting leaves nothing to hold out.", "",
+              "| candidate | fitted value | 95 % interval | chi2 fitted | moves | log10 BF | held-out gain |",
+              "|---|---|---|---|---|---|---|"]
     for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):
         gain = "n/a" if ev["heldout_gain"] is None else f"{ev['heldout_gain']:.2f}"
         lines.append(f"| {name} | {ev['value']:.4g} | [{ev['ci95'][0]:.4g}, {ev['ci95'][1]:.4g}] "
-                     f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} | {ev['log10_bayes']:+.2f} | {gain} |")
+                     f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} | {', '.join(map(str, ev['moves'])) or '-'} | "
+                     f"{ev['log10_bayes']:+.2f} | {gain} |")
     if d["gain"]:
         g = d["gain"]
         fmt = lambda x: "n/a" if x is None else f"{x:.3g}"
@@ -774,6 +793,56 @@ def plot_candidates(results, per_candidate, base, path: Path) -> None:
                  fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
+    """What each candidate does to each measurement: the design runs (mean and sd over seeds, dots),
+    the quadratic surrogate (line, its 95 % band), the measured value (band of its uncertainty) and
+    the fitted value with its interval (vertical band). One row per candidate, one column per
+    measurement, in the measurement's base unit; a figure without candidates says so."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows_m = d["baseline"]["measurements"]
+    n_r, n_c = max(1, len(results)), max(1, len(rows_m))
+    fig, axes = plt.subplots(n_r, n_c, figsize=(2.5 * n_c, 2.1 * n_r), squeeze=False)
+    if not results:
+        axes[0, 0].text(0.5, 0.5, f"no candidate tried ({d['reason']})", ha="center", va="center", fontsize=9)
+        axes[0, 0].axis("off")
+    for i, r in enumerate(results):
+        info = per_candidate[r.name]
+        points = np.asarray(info["design"].points, dtype=float)
+        grid = np.linspace(points.min(), points.max(), 121)
+        if info["design"].log:
+            grid = np.geomspace(points.min(), points.max(), 121)
+        for j, (row, sur, samples) in enumerate(zip(rows_m, info["surrogates"], info["design_values"])):
+            ax = axes[i, j]
+            mean, se = sur.predict(grid)
+            ax.fill_between(grid, mean - 1.96 * se, mean + 1.96 * se, color="C0", alpha=0.2, lw=0)
+            ax.plot(grid, mean, color="C0", lw=1.0)
+            ax.errorbar(points, [np.mean(v) for v in samples], yerr=[np.std(v, ddof=1) if len(v) > 1 else 0.0
+                                                                     for v in samples],
+                        fmt="k.", ms=3, lw=0.8, capsize=2)
+            ax.axhspan(row["measured"] - row["uncertainty"], row["measured"] + row["uncertainty"], color="C3",
+                       alpha=0.2, lw=0)
+            ax.axhline(row["measured"], color="C3", lw=0.8)
+            ax.axvspan(r.fit.low, r.fit.high, color="C1", alpha=0.15, lw=0)
+            ax.axvline(r.fit.best, color="C1", lw=0.8)
+            if info["design"].log:
+                ax.set_xscale("log")
+            ax.tick_params(labelsize=6)
+            if i == 0:
+                ax.set_title(_short(row), fontsize=7)
+            if j == 0:
+                ax.set_ylabel(r.name, fontsize=7)
+            if i == n_r - 1:
+                ax.set_xlabel(measured.CANDIDATES[r.name].unit, fontsize=6)
+    fig.suptitle(f"{d['dataset']}: each candidate's design runs and surrogate against each measurement "
+                 "(red: measured +- uncertainty; orange: fitted value and 95 % interval)", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 

@@ -21,7 +21,7 @@ except MeasuredDataError as err:
     sys.exit(f"Error in the measured data:\n{err}")
 
 
-DIAGNOSIS_FIGURES = ["residuals", "candidates", "heldout"]
+DIAGNOSIS_FIGURES = ["residuals", "candidates", "surrogates", "heldout"]
 DIAGNOSIS_CAPTIONS = then_captions(*(
     caption_command(f"diagnosis_{name}.rst", caption_of(f"{OUT}/diagnosis/{MEASURED.dataset}/{name}.png"),
                     diagnosis=f"{OUT}/diagnosis/{MEASURED.dataset}/diagnosis.json")
@@ -69,6 +69,7 @@ rule diagnosis:
         # a caption path holds no wildcard: the rule only ever runs for MEASURED.dataset
         residuals=diagnosis_figure("residuals"),
         candidates=diagnosis_figure("candidates"),
+        surrogates=diagnosis_figure("surrogates"),
         heldout=diagnosis_figure("heldout"),
         captions=[f"{OUT}/diagnosis/{{dataset}}/{name}.caption.rst" for name in DIAGNOSIS_FIGURES],
     input:
