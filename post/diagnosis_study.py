@@ -838,7 +838,7 @@ def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
             if j == 0:
                 ax.set_ylabel(r.name, fontsize=7)
             if i == n_r - 1:
-                ax.set_xlabel(measured.CANDIDATES[r.name].unit, fontsize=6)
+                ax.set_xlabel(f"{r.name} ({measured.CANDIDATES[r.name].unit})", fontsize=6)
     fig.suptitle(f"{d['dataset']}: each candidate's design runs and surrogate against each measurement "
                  "(red: measured +- uncertainty; orange: fitted value and 95 % interval)", fontsize=8)
     fig.tight_layout()
