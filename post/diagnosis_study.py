@@ -552,7 +552,14 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               # in-sample, at the fitted value: how much of the baseline's misfit the
                               # candidate can remove at all (the held-out gain says whether it predicts)
                               "chi2_fitted": fitted_residuals(r.name)["chi2"],
-                              "moves": moved_measurements(r.name)}
+                              "moves": moved_measurements(r.name),
+                              # the design runs themselves, per measurement (rows) and design point
+                              # (columns): mean and sd over the seeds, base units
+                              "design_points": [float(x) for x in per_candidate[r.name]["design"].points],
+                              "design_means": [[float(np.mean(v)) for v in per_m]
+                                               for per_m in per_candidate[r.name]["design_values"]],
+                              "design_sds": [[float(np.std(v, ddof=1)) if len(v) > 1 else None for v in per_m]
+                                             for per_m in per_candidate[r.name]["design_values"]]}
                      for r in results},
         "candidates_tried": list(exts),
         "size_check": size_check,

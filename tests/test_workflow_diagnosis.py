@@ -70,6 +70,13 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
     # a candidate that acts on no drop moves no measurement of a drop-test dataset; the planted one does
     assert d["evidence"]["polydispersity"]["moves"] == []
     assert d["evidence"]["speed_dependent_restitution"]["moves"]
+    ev = d["evidence"]["speed_dependent_restitution"]
+    assert len(ev["design_means"]) == len(d["baseline"]["measurements"])
+    assert all(len(row) == len(ev["design_points"]) for row in ev["design_means"])
+    # the design point at the baseline value is the baseline's own runs
+    at_base = ev["design_points"].index(0.0)
+    assert [row[at_base] for row in ev["design_means"]] == pytest.approx(
+        [m["simulated"] for m in d["baseline"]["measurements"]])
     for key in ("dataset", "named_cause", "reason", "parameter", "baseline", "extended", "gain", "evidence",
                 "next_measurement", "n_dem_runs"):
         assert key in d
