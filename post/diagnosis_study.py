@@ -511,7 +511,9 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         pair, props = diagnosis.next_measurement(preds, list(range(len(prop_items))), noise)
         best = props[0]
         s, o = prop_items[best.condition]
+        resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"])
         next_m = {"between": list(pair), "setting": s.label, "observable": o, "separation_in_noise": best.separation,
+                  "resolves": resolves, "reason": why,
                   "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
                   "ranking": [{"setting": prop_items[p.condition][0].label, "observable": prop_items[p.condition][1],
                                "separation_in_noise": p.separation} for p in props[:8]]}
@@ -662,6 +664,17 @@ def _short(row: dict) -> str:
                                             for v in row["conditions"].values()])
 
 
+def proposal_verdict(separation: float, heaps_proposed: bool) -> tuple[bool, str | None]:
+    """Whether the best proposed measurement separates the two leading candidates by at least one
+    unit of its noise (a proposal below that would not decide between them), and why not."""
+    if separation >= 1.0:
+        return True, None
+    why = "no simulated proposal separates the leading candidates by one unit of noise"
+    if not heaps_proposed:
+        why += " (only drops are proposed at this scale: diagnosis.heap_proposals is off)"
+    return False, why
+
+
 def report(d: dict) -> str:
     """The diagnosis as Markdown: what the baseline gets wrong, the candidates, the decision."""
     lines = [f"# Diagnosis of `{d['dataset']}` ({d['scale']} scale)", "", f"Source: {d['source']}", "",
@@ -705,7 +718,10 @@ def report(d: dict) -> str:
                       f"baseline {fmt(g['heldout_rmse_before'])}, extended {fmt(g['heldout_rmse_after'])}, "
                       f"ratio {fmt(g['ratio'])}."]
     nm = d["next_measurement"]
-    if nm and "setting" in nm:
+    if nm and "setting" in nm and not nm.get("resolves", True):
+        lines += ["", f"Next measurement: none ({nm['reason']}; the best, {nm['observable']} at {nm['setting']}, "
+                      f"separates {nm['between'][0]} and {nm['between'][1]} by {nm['separation_in_noise']:.2f})."]
+    elif nm and "setting" in nm:
         lines += ["", f"Next measurement: {nm['observable']} at {nm['setting']} separates {nm['between'][0]} and "
                       f"{nm['between'][1]} by {nm['separation_in_noise']:.2f} noise units."]
     elif nm:
