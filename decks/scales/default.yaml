@@ -30,5 +30,5 @@ diagnosis:
   design_points: 4     # spaced over each candidate's range, plus the baseline (a quadratic needs 4 points)
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
   heap_proposals: false  # proposed heaps (rubber fractions) cost a design each: drops only by default
-  in_default_target: true   # the paper's data against every candidate: about 4.5 hours on 2 cores
+  in_default_target: true   # the paper's data against every candidate: about 5.5 hours on 2 cores (projected)
   size_check_particles: 12000   # the paper's heap size: a discrepancy gone there is finite size, not physics
