@@ -8,6 +8,7 @@
 # | decisive_log10_bayes | 2     | name_cause               | log10 Bayes factor of "decisive" evidence          |
 # | min_heldout_gain     | 1.5   | name_cause               | held-out rms(z) of baseline / of the fitted model  |
 # | confidence           | 0.95  | fit_parameter            | level of the fitted parameter's interval           |
+# | min_noise_units      | 1     | moves, next_measurement  | a change that counts: units of the combined noise  |
 
 # One chi-square test per dataset: an adequate baseline is sent on to the candidates 1 time in
 # 100. Strict because what follows names a physical cause; the candidate step then guards again
@@ -34,6 +35,12 @@ min_heldout_gain: 1.5
 
 # Level of the fitted parameter's interval: -2 ln L within chi2_1(0.95) = 3.84 of its minimum.
 confidence: 0.95
+
+# A change counts when it exceeds one unit of the combined noise (measurement and seed-to-seed):
+# a candidate "moves" a measurement when its surrogate spans more than that over the range (else
+# holding that setting out leaves nothing to predict), and a proposed measurement is recommended
+# only if it separates the two leading candidates by at least that much (else it would not decide).
+min_noise_units: 1.0
 
 # Standard uncertainty of one instrument reading, per observable, in the observable's base unit
 # (m, deg, 1): the noise `synthesize` adds to a synthetic measured mean, and the expected

@@ -146,6 +146,7 @@ class Thresholds:
     decisive_log10_bayes: float
     min_heldout_gain: float
     confidence: float
+    min_noise_units: float
 
     @property
     def delta_chi2(self) -> float:

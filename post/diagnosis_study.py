@@ -484,14 +484,15 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                 "p_value": _num(float(stats.chi2.sf(chi2, dof))) if dof > 0 else None}
 
     def moved_measurements(name):
-        """Indices of the measurements the candidate moves over its range by more than one unit of
-        their combined noise (measurement and seed-to-seed): the settings it can be held out on."""
+        """Indices of the measurements the candidate moves over its range by more than
+        ``min_noise_units`` of their combined noise (measurement and seed-to-seed): the settings it
+        can be held out on."""
         design = per_candidate[name]["design"]
         grid = (np.geomspace if design.log else np.linspace)(min(design.points), max(design.points), 61)
         moved = []
         for i, sur in enumerate(per_candidate[name]["surrogates"]):
             mean, _ = sur.predict(grid)
-            if (mean.max() - mean.min()) > math.sqrt(u[i] ** 2 + base.sim_sd[i] ** 2):
+            if (mean.max() - mean.min()) > thresholds.min_noise_units * math.sqrt(u[i] ** 2 + base.sim_sd[i] ** 2):
                 moved.append(int(ms[i].index))
         return moved
 
@@ -511,7 +512,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         pair, props = diagnosis.next_measurement(preds, list(range(len(prop_items))), noise)
         best = props[0]
         s, o = prop_items[best.condition]
-        resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"])
+        resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"],
+                                         thresholds.min_noise_units)
         next_m = {"between": list(pair), "setting": s.label, "observable": o, "separation_in_noise": best.separation,
                   "resolves": resolves, "reason": why,
                   "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
@@ -664,12 +666,13 @@ def _short(row: dict) -> str:
                                             for v in row["conditions"].values()])
 
 
-def proposal_verdict(separation: float, heaps_proposed: bool) -> tuple[bool, str | None]:
-    """Whether the best proposed measurement separates the two leading candidates by at least one
-    unit of its noise (a proposal below that would not decide between them), and why not."""
-    if separation >= 1.0:
+def proposal_verdict(separation: float, heaps_proposed: bool, min_noise_units: float) -> tuple[bool, str | None]:
+    """Whether the best proposed measurement separates the two leading candidates by at least
+    ``min_noise_units`` units of its noise (decks/diagnosis.yaml; a proposal below that would not
+    decide between them), and why not."""
+    if separation >= min_noise_units:
         return True, None
-    why = "no simulated proposal separates the leading candidates by one unit of noise"
+    why = f"no simulated proposal separates the leading candidates by {min_noise_units:g} unit(s) of noise"
     if not heaps_proposed:
         why += " (only drops are proposed at this scale: diagnosis.heap_proposals is off)"
     return False, why
@@ -702,7 +705,8 @@ def report(d: dict) -> str:
         lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
               f"chi2 fitted: over all {b['dof']} measurements at the fitted value (the baseline's {b['chi2']:.1f}).", "",
-              "moves: the measurements (#) the candidate moves by more than one unit of noise over its range; "
+              f"moves: the measurements (#) the candidate moves by more than {d['thresholds']['min_noise_units']:g} "
+              "unit(s) of noise over its range; "
               "one moved setting leaves nothing to hold out.", "",
               "| candidate | fitted value | 95 % interval | chi2 fitted | moves | log10 BF | held-out gain |",
               "|---|---|---|---|---|---|---|"]

@@ -1,7 +1,7 @@
 """The diagnosis's command-line guards: the power command refuses a design that could never name what it
 plants, before any run; a proposed measurement that separates nothing is not recommended."""
 
-from post import diagnosis_study
+from post import diagnosis, diagnosis_study
 
 
 def test_a_planted_candidate_outside_the_diagnosed_ones_is_refused(root, tmp_path, capsys):
@@ -16,9 +16,12 @@ def test_a_planted_candidate_outside_the_diagnosed_ones_is_refused(root, tmp_pat
     assert not out.exists() and not (tmp_path / "runs").exists()
 
 
-def test_a_proposal_below_one_noise_unit_decides_nothing():
-    assert diagnosis_study.proposal_verdict(1.0, False) == (True, None)
-    resolves, why = diagnosis_study.proposal_verdict(0.3, False)
-    assert not resolves and "one unit of noise" in why and "heap_proposals is off" in why
-    resolves, why = diagnosis_study.proposal_verdict(0.3, True)
+def test_a_proposal_below_the_noise_threshold_decides_nothing(root):
+    threshold = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml").min_noise_units
+    assert diagnosis_study.proposal_verdict(threshold, False, threshold) == (True, None)
+    resolves, why = diagnosis_study.proposal_verdict(0.3 * threshold, False, threshold)
+    assert not resolves and "unit(s) of noise" in why and "heap_proposals is off" in why
+    resolves, why = diagnosis_study.proposal_verdict(0.3 * threshold, True, threshold)
     assert not resolves and "heap_proposals" not in why
+    # the threshold is the table's: a stricter one refuses what the default accepts
+    assert not diagnosis_study.proposal_verdict(threshold, False, 2 * threshold)[0]

@@ -3,13 +3,14 @@ title: decks/diagnosis.yaml
 description: thresholds of the measured-data diagnosis (post/diagnosis.py)
 type: object
 additionalProperties: false
-required: [discrepancy_p, flag_z, decisive_log10_bayes, min_heldout_gain, confidence, measurement_noise, proposals]
+required: [discrepancy_p, flag_z, decisive_log10_bayes, min_heldout_gain, confidence, min_noise_units, measurement_noise, proposals]
 properties:
   discrepancy_p: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: baseline chi-square p-value below which there is a discrepancy}
   flag_z: {type: number, exclusiveMinimum: 0, description: "|z| above which a measurement is listed as not reproduced"}
   decisive_log10_bayes: {type: number, exclusiveMinimum: 0, description: log10 Bayes factor of decisive evidence (also the margin over the runner-up)}
   min_heldout_gain: {type: number, exclusiveMinimum: 1, description: "held-out rms of standardised residuals, baseline over fitted candidate"}
   confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: level of the fitted parameter's interval}
+  min_noise_units: {type: number, exclusiveMinimum: 0, description: "a change that counts (moves, next_measurement), in units of the combined noise"}
   measurement_noise:
     type: object
     minProperties: 1
