@@ -638,19 +638,73 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
                      "n_dem_runs": d["n_dem_runs"]})
         print(f"[power] {name}: named {d['named_cause']} ({d['reason']})", file=sys.stderr, flush=True)
     runs_df = pd.DataFrame(rows)
-    summary = []
-    for (cand, value), g in runs_df.groupby(["candidate", "value"], dropna=False, sort=False):
-        planted_row = cand != "none"
-        summary.append({"candidate": cand, "value": value, "datasets": len(g),
-                        "right_cause": float(g["right"].mean()) if planted_row else None,
-                        "wrong_cause": float(g["wrong"].mean()),
-                        "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
-                        "interval_coverage": float(g["in_interval"].mean()) if planted_row else None,
-                        "median_gain": float(g["gain"].median()) if planted_row else None})
-    summary_df = pd.DataFrame(summary)
+    summary_df = power_summary(runs_df)
     write_csv(runs_df, outdir / "power_runs.csv")
     write_csv(summary_df, outdir / "power.csv")
+    plot_power(summary_df, outdir / "power.png")
     return runs_df, summary_df
+
+
+#: The held-out gain a planted-effect test asks for (tests/test_workflow_diagnosis*.py).
+TEST_GAIN = 2.0
+
+
+def power_summary(runs):
+    """Per planted candidate and magnitude (and the null, candidate ``none``), from the per-dataset
+    rows of `power`: the datasets' count; the shares naming the right cause, a wrong one, and (null)
+    any cause; the share whose planted value lies inside the reported 95 % interval; the held-out
+    gain's median and minimum; and ``all_three``, the share meeting what a planted-effect test asks
+    (right cause, truth in the interval, gain >= `TEST_GAIN`), from which a test's magnitude is chosen."""
+    import pandas as pd
+
+    summary = []
+    for (cand, value), g in runs.groupby(["candidate", "value"], dropna=False, sort=False):
+        planted_row = cand != "none"
+        gains = g["gain"].astype(float)
+        met = (g["right"].astype(bool) & g["in_interval"].astype(bool) & (gains >= TEST_GAIN)) if planted_row else None
+        summary.append({"candidate": cand, "value": value, "datasets": len(g),
+                        "right_cause": float(g["right"].astype(bool).mean()) if planted_row else None,
+                        "wrong_cause": float(g["wrong"].astype(bool).mean()),
+                        "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
+                        "interval_coverage": float(g["in_interval"].astype(bool).mean()) if planted_row else None,
+                        "median_gain": float(gains.median()) if planted_row else None,
+                        "min_gain": float(gains.min()) if planted_row else None,
+                        "all_three": float(met.mean()) if planted_row else None})
+    return pd.DataFrame(summary)
+
+
+def plot_power(summary, path: Path) -> None:
+    """The power table as curves: per planted candidate, against the planted magnitude, the share
+    naming the right cause, the share with the truth in the interval, and the share meeting all
+    three test conditions; the null's false-alarm share in the title."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    planted = summary[summary["candidate"] != "none"]
+    names = list(dict.fromkeys(planted["candidate"]))
+    fig, axes = plt.subplots(1, max(1, len(names)), figsize=(4.2 * max(1, len(names)), 3.4), squeeze=False)
+    for ax, name in zip(axes[0], names):
+        g = planted[planted["candidate"] == name].sort_values("value")
+        for column, label, style in (("right_cause", "right cause named", "o-"),
+                                     ("interval_coverage", "truth in the 95 % interval", "s--"),
+                                     ("all_three", f"named, in interval, gain >= {TEST_GAIN:g}", "^-"),
+                                     ("wrong_cause", "wrong cause named", "x:")):
+            ax.plot(g["value"], g[column], style, label=label, ms=5)
+        ax.axhline(0.9, color="0.6", lw=0.8, ls="--")
+        ax.axhline(0.8, color="0.8", lw=0.8, ls=":")
+        ax.set_ylim(-0.03, 1.03)
+        ax.set_xlabel(f"planted {name}")
+        ax.set_ylabel(f"share of datasets ({int(g['datasets'].min())} per magnitude)")
+        ax.set_title(name, fontsize=9)
+    axes[0][0].legend(fontsize=7, loc="center right")
+    null = summary[summary["candidate"] == "none"]
+    if len(null):
+        fig.suptitle(f"null: a cause named in {null['false_alarm'].iloc[0]:.0%} of {int(null['datasets'].iloc[0])} "
+                     "datasets (false alarms)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 # --------------------------------------------------------------------------- report and figures
@@ -906,7 +960,22 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--candidates", nargs="*", default=None,
                            help="a subset of decks/extensions.yaml (default all; none given: the baseline alone)")
             p.add_argument("--out", required=True, help="output directory")
+    table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
+    table.add_argument("--out", required=True, help="the power run's output directory")
     args = parser.parse_args(argv)
+    if args.command == "power-table":
+        import pandas as pd
+
+        from post.io import write_csv
+        runs_csv = Path(args.out) / "power_runs.csv"
+        if not runs_csv.exists():
+            print(f"error: {runs_csv}: no such file (run `power` first)", file=sys.stderr)
+            return 2
+        summary = power_summary(pd.read_csv(runs_csv))
+        write_csv(summary, Path(args.out) / "power.csv")
+        plot_power(summary, Path(args.out) / "power.png")
+        print(summary.to_string(index=False))
+        return 0
     root = Path(args.root)
     try:
         if args.command == "power":

@@ -25,3 +25,32 @@ def test_a_proposal_below_the_noise_threshold_decides_nothing(root):
     assert not resolves and "heap_proposals" not in why
     # the threshold is the table's: a stricter one refuses what the default accepts
     assert not diagnosis_study.proposal_verdict(threshold, False, 2 * threshold)[0]
+
+
+def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
+    import pandas as pd
+
+    # four datasets at one magnitude: all three conditions met, gain too small, truth outside the
+    # interval, a wrong cause; and two null datasets, one false alarm. Written as `power` writes them.
+    row = dict(candidate="size_ratio", value=1.3, named_cause="size_ratio", right=True, wrong=False,
+               in_interval=True, gain=2.5)
+    rows = [row, {**row, "gain": 1.7}, {**row, "in_interval": False},
+            {**row, "named_cause": "rubber_density", "right": False, "wrong": True, "gain": 3.0},
+            dict(candidate="none", value=None, named_cause=None, right=None, wrong=False, in_interval=None, gain=None),
+            dict(candidate="none", value=None, named_cause="cohesion", right=None, wrong=True, in_interval=None,
+                 gain=1.6)]
+    pd.DataFrame(rows).to_csv(tmp_path / "power_runs.csv", index=False)
+    assert diagnosis_study.main(["power-table", "--out", str(tmp_path)]) == 0
+    table = pd.read_csv(tmp_path / "power.csv").set_index("candidate")
+    planted, null = table.loc["size_ratio"], table.loc["none"]
+    assert planted["datasets"] == 4 and planted["right_cause"] == 0.75 and planted["wrong_cause"] == 0.25
+    assert planted["interval_coverage"] == 0.75
+    assert planted["all_three"] == 0.25          # only the first meets every condition
+    assert planted["median_gain"] == 2.5 and planted["min_gain"] == 1.7
+    assert null["datasets"] == 2 and null["false_alarm"] == 0.5
+    assert (tmp_path / "power.png").stat().st_size > 10_000
+
+
+def test_the_power_table_needs_a_power_run(tmp_path, capsys):
+    assert diagnosis_study.main(["power-table", "--out", str(tmp_path)]) == 2
+    assert "power_runs.csv" in capsys.readouterr().err
