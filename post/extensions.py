@@ -229,6 +229,27 @@ def load_extensions(tables: dict, root: str | Path = ".") -> dict[str, Extension
         ext = Extension(name=name, baseline=math.nan if from_tables else float(entry["baseline"]),
                         low=float(entry["range"][0]), high=float(entry["range"][1]), change=dict(entry["change"]))
         out[name] = _check(path, ext, tables, schema, from_tables)
+    return _scale_ranges(out, tables)
+
+
+def _scale_ranges(exts: dict[str, Extension], tables: dict) -> dict[str, Extension]:
+    """``exts`` with the ranges of the scale's ``diagnosis.ranges`` (decks/scales/<scale>.yaml), where
+    a scale's heaps cannot take the whole of a candidate's range (1500-particle mixtures with rubber
+    0.6 times the sand's size have no slope). A scale's range must lie inside the candidate's and
+    hold its baseline; `TableError` naming the scale file, the candidate and the field otherwise."""
+    ranges = tables["scale"].get("diagnosis", {}).get("ranges") or {}
+    where = f"decks/scales/{tables['scale']['scale']}.yaml: field 'diagnosis.ranges"
+    out = dict(exts)
+    for name, (low, high) in ranges.items():
+        if name not in exts:
+            raise TableError(f"{where}.{name}': unknown candidate (decks/extensions.yaml has {', '.join(exts)})")
+        ext = exts[name]
+        if not (ext.low <= low < high <= ext.high):
+            raise TableError(f"{where}.{name}': [{low:g}, {high:g}] is not an increasing range inside the "
+                             f"candidate's [{ext.low:g}, {ext.high:g}] (decks/extensions.yaml)")
+        if not low <= ext.baseline <= high:
+            raise TableError(f"{where}.{name}': [{low:g}, {high:g}] does not hold the baseline {ext.baseline:g}")
+        out[name] = replace(ext, low=float(low), high=float(high))
     return out
 
 

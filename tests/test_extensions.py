@@ -164,3 +164,30 @@ def test_a_bad_extensions_table_is_rejected_naming_file_candidate_and_field(tmp_
     assert "decks/extensions.yaml" in message
     for word in words:
         assert word in message, f"{word!r} not in {message!r}"
+
+
+def test_a_scale_narrows_a_range_inside_the_candidates_and_nowhere_else(tables, exts):
+    table_exts = extensions.load_extensions(config.load_tables(ROOT, "default"), ROOT)
+    narrowed = tables["scale"]["diagnosis"]["ranges"]
+    for name, ext in exts.items():
+        whole = table_exts[name]
+        if name in narrowed:
+            assert (ext.low, ext.high) == tuple(narrowed[name]) != (whole.low, whole.high)
+            assert whole.low <= ext.low <= ext.baseline <= ext.high <= whole.high
+        else:
+            assert (ext.low, ext.high) == (whole.low, whole.high)
+        assert ext.baseline == whole.baseline and ext.change == whole.change
+
+
+@pytest.mark.parametrize("ranges, words", [
+    ({"size_ratio": [0.5, 1.6]}, ["size_ratio", "inside the candidate's [0.6, 1.6]"]),
+    ({"size_ratio": [1.1, 1.6]}, ["size_ratio", "baseline 1"]),
+    ({"size_ratio": [1.6, 1.2]}, ["size_ratio", "not an increasing range"]),
+    ({"moisture": [0.0, 1.0]}, ["moisture", "unknown candidate"]),
+])
+def test_a_bad_scale_range_is_rejected_naming_the_scale_and_candidate(tables, ranges, words):
+    bad = {**tables, "scale": {**tables["scale"], "diagnosis": {**tables["scale"]["diagnosis"], "ranges": ranges}}}
+    with pytest.raises(TableError) as err:
+        extensions.load_extensions(bad, ROOT)
+    for word in ["decks/scales/smoke.yaml", "diagnosis.ranges", *words]:
+        assert word in str(err.value), word

@@ -67,6 +67,14 @@ properties:
       replicates: {type: integer, minimum: 2, description: simulations averaged into one synthetic measured value (the laboratory's repetitions)}
       heap_proposals: {type: boolean, description: simulate decks/diagnosis.yaml's proposed rubber fractions for next_measurement (heaps; drops always)}
       in_default_target: {type: boolean, description: "the default target (snakemake --cores 2) also diagnoses the paper's data (decks/measured/paper.yaml) against every candidate; false where the scale's heaps have no slope"}
+      ranges:
+        type: object
+        description: "candidate -> [low, high]: a narrower range at this scale, inside decks/extensions.yaml's and holding the baseline (a scale whose heaps lose their slope over part of a range)"
+        additionalProperties:
+          type: array
+          minItems: 2
+          maxItems: 2
+          items: {type: number}
       size_check_particles:
         type: [integer, "null"]
         minimum: 10
