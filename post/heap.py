@@ -19,7 +19,7 @@ from typing import Mapping, Sequence
 
 from post import funnel, liggghts, materials
 
-__all__ = ["primes_above", "case_seeds", "size_templates", "heap_context", "run_heap"]
+__all__ = ["primes_above", "case_seeds", "template_seeds", "size_templates", "heap_context", "run_heap"]
 
 
 def primes_above(start: int, count: int) -> list[int]:
@@ -36,6 +36,21 @@ def case_seeds(seed: int) -> dict[str, int]:
     """Distinct prime seeds for insertion, distribution and templates of replicate ``seed`` (0, 1, ...)."""
     primes = primes_above(10000 + 1000 * seed, 3)
     return {"insertion": primes[0], "distribution": primes[1], "templates": primes[2]}
+
+
+def template_seeds(first: int, count: int) -> list[int]:
+    """``count`` distinct primes for the particle templates, from the first prime above ``first + 97 i``.
+
+    LIGGGHTS refuses a distribution whose templates share a seed; above 1e9 (synthetic datasets'
+    seeds) a gap between primes can exceed 97, so a repeat takes the next unused prime instead.
+    """
+    out: list[int] = []
+    for i in range(count):
+        p = primes_above(first + 97 * i, 1)[0]
+        while p in out:
+            p = primes_above(p, 1)[0]
+        out.append(p)
+    return out
 
 
 def size_templates(composition: Mapping[str, float], diameters: Sequence[float] | Mapping[str, Sequence[float]],
@@ -96,8 +111,8 @@ def heap_context(
                                          particle_restitution_factor=particle_restitution_factor)
     templates = size_templates(composition, sets, mats, types)
     seeds = case_seeds(seed)
-    for i, t in enumerate(templates):
-        t["seed"] = primes_above(seeds["templates"] + 97 * i, 1)[0]
+    for t, template_seed in zip(templates, template_seeds(seeds["templates"], len(templates))):
+        t["seed"] = template_seed
     t_rayleigh = min(materials.rayleigh_time(min(sets[m]) / 2.0, mats[m]["density"], mats[m]["youngs_modulus"],
                                              mats[m]["poisson_ratio"]) for m in particle_types)
     dt = heap["timestep"]["rayleigh_fraction"] * t_rayleigh
