@@ -641,8 +641,13 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
     summary_df = power_summary(runs_df)
     write_csv(runs_df, outdir / "power_runs.csv")
     write_csv(summary_df, outdir / "power.csv")
-    plot_power(summary_df, outdir / "power.png")
+    plot_power(summary_df, outdir / "power.png", _baselines(root, scale))
     return runs_df, summary_df
+
+
+def _baselines(root: Path, scale: str) -> dict[str, float]:
+    """Each candidate's baseline value at ``scale`` (decks/extensions.yaml against the tables)."""
+    return {n: x.baseline for n, x in extensions.load_extensions(config.load_tables(root, scale), root).items()}
 
 
 #: The held-out gain a planted-effect test asks for (tests/test_workflow_diagnosis*.py).
@@ -673,10 +678,11 @@ def power_summary(runs):
     return pd.DataFrame(summary)
 
 
-def plot_power(summary, path: Path) -> None:
+def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -> None:
     """The power table as curves: per planted candidate, against the planted magnitude, the share
     naming the right cause, the share with the truth in the interval, and the share meeting all
-    three test conditions; the null's false-alarm share in the title."""
+    three test conditions; the null's false-alarm share in the title; ``baselines`` (candidate ->
+    value) drawn as a vertical line, the magnitude at which nothing is planted."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -693,6 +699,8 @@ def plot_power(summary, path: Path) -> None:
             ax.plot(g["value"], g[column], style, label=label, ms=5)
         ax.axhline(0.9, color="0.6", lw=0.8, ls="--")
         ax.axhline(0.8, color="0.8", lw=0.8, ls=":")
+        if baselines and name in baselines:
+            ax.axvline(baselines[name], color="k", lw=0.8, ls="-.", label="baseline (nothing planted)")
         ax.set_ylim(-0.03, 1.03)
         ax.set_xlabel(f"planted {name}")
         ax.set_ylabel(f"share of datasets ({int(g['datasets'].min())} per magnitude)")
@@ -962,6 +970,8 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--out", required=True, help="output directory")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
+    table.add_argument("--root", default=".")
+    table.add_argument("--scale", default=None, help="the power run's scale: its candidates' baselines in the figure")
     args = parser.parse_args(argv)
     if args.command == "power-table":
         import pandas as pd
@@ -973,7 +983,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         summary = power_summary(pd.read_csv(runs_csv))
         write_csv(summary, Path(args.out) / "power.csv")
-        plot_power(summary, Path(args.out) / "power.png")
+        plot_power(summary, Path(args.out) / "power.png",
+                   _baselines(Path(args.root), args.scale) if args.scale else None)
         print(summary.to_string(index=False))
         return 0
     root = Path(args.root)
