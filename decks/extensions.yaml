@@ -45,9 +45,12 @@ candidates:
     range: [0.1, 0.9]
     change: {materials: "pairs[sand,rubber].sliding_friction"}
   cohesion:
-    # J/m3, SJKR cohesion energy density of every particle contact (moisture, fines)
+    # J/m3, SJKR cohesion energy density of every particle contact (moisture, fines), the funnel's
+    # and the base's included. Measured on 1500-particle mixtures (50 % and 75 % rubber, the one
+    # funnel of every scale): at 1000 all 6 heaps ran (angle +5 to +8 degrees); at 1500 14-24
+    # particles stay stuck in the funnel, at 3000 the outlet jams, at 1e4 LIGGGHTS stops (lost atoms)
     baseline: tables
-    range: [0.0, 2.0e4]
+    range: [0.0, 1000.0]
     change:
       materials: [materials.sand.cohesion_energy_density, materials.rubber.cohesion_energy_density]
       contact: {cohesion: sjkr}
