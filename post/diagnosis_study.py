@@ -666,12 +666,14 @@ def power_summary(runs):
     for (cand, value), g in runs.groupby(["candidate", "value"], dropna=False, sort=False):
         planted_row = cand != "none"
         gains = g["gain"].astype(float)
-        met = (g["right"].astype(bool) & g["in_interval"].astype(bool) & (gains >= TEST_GAIN)) if planted_row else None
+        # eq(True): a missing entry (no fit, no gain) counts as not met, never as True
+        right, wrong, inside = g["right"].eq(True), g["wrong"].eq(True), g["in_interval"].eq(True)
+        met = (right & inside & (gains >= TEST_GAIN)) if planted_row else None
         summary.append({"candidate": cand, "value": value, "datasets": len(g),
-                        "right_cause": float(g["right"].astype(bool).mean()) if planted_row else None,
-                        "wrong_cause": float(g["wrong"].astype(bool).mean()),
+                        "right_cause": float(right.mean()) if planted_row else None,
+                        "wrong_cause": float(wrong.mean()),
                         "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
-                        "interval_coverage": float(g["in_interval"].astype(bool).mean()) if planted_row else None,
+                        "interval_coverage": float(inside.mean()) if planted_row else None,
                         "median_gain": float(gains.median()) if planted_row else None,
                         "min_gain": float(gains.min()) if planted_row else None,
                         "all_three": float(met.mean()) if planted_row else None})

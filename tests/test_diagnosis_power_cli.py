@@ -30,12 +30,14 @@ def test_a_proposal_below_the_noise_threshold_decides_nothing(root):
 def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
     import pandas as pd
 
-    # four datasets at one magnitude: all three conditions met, gain too small, truth outside the
-    # interval, a wrong cause; and two null datasets, one false alarm. Written as `power` writes them.
+    # five datasets at one magnitude: all three conditions met, gain too small, truth outside the
+    # interval, a wrong cause, no fit; and two null datasets, one false alarm. Written as `power` writes them.
     row = dict(candidate="size_ratio", value=1.3, named_cause="size_ratio", right=True, wrong=False,
                in_interval=True, gain=2.5)
     rows = [row, {**row, "gain": 1.7}, {**row, "in_interval": False},
             {**row, "named_cause": "rubber_density", "right": False, "wrong": True, "gain": 3.0},
+            # no fit at all: a missing entry counts as not met, not as true
+            {**row, "named_cause": None, "right": False, "in_interval": None, "gain": None},
             dict(candidate="none", value=None, named_cause=None, right=None, wrong=False, in_interval=None, gain=None),
             dict(candidate="none", value=None, named_cause="cohesion", right=None, wrong=True, in_interval=None,
                  gain=1.6)]
@@ -43,9 +45,9 @@ def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
     assert diagnosis_study.main(["power-table", "--out", str(tmp_path)]) == 0
     table = pd.read_csv(tmp_path / "power.csv").set_index("candidate")
     planted, null = table.loc["size_ratio"], table.loc["none"]
-    assert planted["datasets"] == 4 and planted["right_cause"] == 0.75 and planted["wrong_cause"] == 0.25
-    assert planted["interval_coverage"] == 0.75
-    assert planted["all_three"] == 0.25          # only the first meets every condition
+    assert planted["datasets"] == 5 and planted["right_cause"] == 0.6 and planted["wrong_cause"] == 0.2
+    assert planted["interval_coverage"] == 0.6
+    assert planted["all_three"] == 0.2          # only the first meets every condition
     assert planted["median_gain"] == 2.5 and planted["min_gain"] == 1.7
     assert null["datasets"] == 2 and null["false_alarm"] == 0.5
     assert (tmp_path / "power.png").stat().st_size > 10_000

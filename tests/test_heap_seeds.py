@@ -33,5 +33,7 @@ def test_a_prime_gap_wider_than_the_stride_takes_the_next_prime():
     assert len(set(fixed)) == 10
     # where the plain rule gave distinct seeds, it is kept: every earlier deck renders as before
     assert [f for f, p in zip(fixed, plain) if f != p] == [fixed[i] for i in range(1, 10) if plain[i] == plain[i - 1]]
-    assert heap.template_seeds(heap.case_seeds(0)["templates"], 10) == \
-        [heap.primes_above(heap.case_seeds(0)["templates"] + 97 * i, 1)[0] for i in range(10)]
+    # the studies' and the diagnosis's own seeds (0-59) never collided: their decks are unchanged
+    for replicate in range(60):
+        first = heap.case_seeds(replicate)["templates"]
+        assert heap.template_seeds(first, 10) == [heap.primes_above(first + 97 * i, 1)[0] for i in range(10)]

@@ -19,6 +19,7 @@ import cv2
 import pytest
 import yaml
 
+from post import diagnosis_study
 from tests.conftest import copy_project, report_results
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
@@ -63,7 +64,7 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
     assert d["named_cause"] == "speed_dependent_restitution", d["reason"]
     low, high = d["parameter"]["ci95"]
     assert low <= PLANTED_EXPONENT <= high
-    assert d["gain"]["ratio"] >= 2.0
+    assert d["gain"]["ratio"] >= diagnosis_study.TEST_GAIN   # the power table counts against the same
     assert d["extended"]["chi2"] < d["baseline"]["chi2"]
     # the named candidate's own in-sample chi-square is the extended model's
     assert d["evidence"]["speed_dependent_restitution"]["chi2_fitted"] == pytest.approx(d["extended"]["chi2"])
