@@ -11,6 +11,7 @@ SWEEP_VARIANTS = [name for name, _, _ in sweep_variants(TABLES)]
 BISECT_VARIANTS = bisect_variants(TABLES)
 PAIR_RULE_CASE = EQUIVALENCE["pair_rules"]["case"]
 PAIR_RULE_VARIANTS = pair_rule_variants(TABLES)
+PAIR_RULE_SEEDS = list(range(TABLES["scale"]["equivalence"]["pair_rule_seeds"]))
 POWERED_VARIANT = powered_variant(TABLES)
 POWERED_CASES = EQUIVALENCE["powered"]["cases"]
 # new pairs only: the first `seeds` were the pilots' (heap_shortcuts, bisect), so the powered test is
@@ -34,12 +35,14 @@ rule equivalence:
 
 
 # The unlike-pair rules against the table's choice, on the reference heaps' seeds (paired):
-# `snakemake --cores 2 pair_rules` (about 50 min at the default scale for three rules).
+# `snakemake --cores 2 pair_rules` (about 50 min at the default scale for three rules at 3 pairs;
+# pair_rules_power.csv: the pairs that would resolve each observable, set by equivalence.pair_rule_seeds).
 rule pair_rules:
     input:
         f"{OUT}/equivalence/pair_rules.csv",
         f"{OUT}/equivalence/pair_rules.png",
-        report_tables("equivalence", ["pair_rules", "pair_rules_cost"]),
+        f"{OUT}/equivalence/pair_rules_power.csv",
+        report_tables("equivalence", ["pair_rules", "pair_rules_cost", "pair_rules_power"]),
         caption_of(f"{OUT}/equivalence/pair_rules.png"),
 
 
@@ -160,9 +163,10 @@ rule equivalence_pair_rules:
         figure=captioned(f"{OUT}/equivalence/pair_rules.png", "Equivalence"),
         caption=caption_of(f"{OUT}/equivalence/pair_rules.png"),
     input:
-        expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json", seed=EQUIVALENCE_SEEDS),
+        expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json",
+               seed=sorted(set(EQUIVALENCE_SEEDS) | set(PAIR_RULE_SEEDS))),
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{PAIR_RULE_CASE}/seed{{seed}}.json",
-               variant=PAIR_RULE_VARIANTS, seed=SWEEP_SEEDS),
+               variant=PAIR_RULE_VARIANTS, seed=PAIR_RULE_SEEDS),
     params:
         alpha=EQUIVALENCE["alpha"],
         margins=EQUIVALENCE["margins"],
@@ -174,6 +178,19 @@ rule equivalence_pair_rules:
         " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         + then_captions(caption_command("pair_rules.rst", "{output.caption}", tests="{output.table}"))
+
+
+rule equivalence_pair_rules_power:
+    """The pairs each unlike-pair rule's test would need, from its own paired spreads (the pilot)."""
+    output:
+        f"{OUT}/equivalence/pair_rules_power.csv",
+    input:
+        pair_rules=f"{OUT}/equivalence/pair_rules.csv",
+    log:
+        f"{OUT}/logs/equivalence/pair_rules_power.log",
+    shell:
+        "{PYTHON} -m post.equivalence_study power --root {BASEDIR} --scale {SCALE}"
+        " --pilot pair_rules={input.pair_rules} --out {output} > {log} 2>&1"
 
 
 rule equivalence_power:

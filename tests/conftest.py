@@ -20,13 +20,45 @@ def root() -> Path:
     return ROOT
 
 
-def copy_project(dest: Path) -> Path:
-    """Copy the workflow's files into ``dest`` (created if missing; for tests that edit tables or run Snakemake)."""
+def copy_project(dest: Path, restitution_from: Path | None = None) -> Path:
+    """Copy the workflow's files into ``dest`` (created if missing; for tests that edit tables or run Snakemake).
+
+    ``restitution_from``: a copy whose smoke restitution study has run (``smoke_restitution``); its
+    results and Snakemake's records of them are copied too, so that the heaps and drops that read
+    the calibrated restitution start from it instead of calibrating again.
+    """
     dest.mkdir(parents=True, exist_ok=True)
     for part in PROJECT_PARTS:
         source = ROOT / part
         (shutil.copytree if source.is_dir() else shutil.copy)(source, dest / part)
+    if restitution_from is not None:
+        shutil.copytree(restitution_from / "results" / "smoke" / "restitution", dest / "results" / "smoke" / "restitution")
+        metadata = restitution_from / ".snakemake" / "metadata"
+        if metadata.is_dir():
+            shutil.copytree(metadata, dest / ".snakemake" / "metadata")
     return dest
+
+
+#: The smoke restitution study's outputs (the tables, the figures and the report's pages).
+RESTITUTION_TARGETS = ["results/smoke/restitution/calibration.csv", "results/smoke/restitution/alpha_vs_zeta.csv",
+                       "results/smoke/restitution/calibration.html",
+                       "results/smoke/restitution/damping_consistency.html"]
+
+
+@pytest.fixture(scope="session")
+def smoke_restitution(tmp_path_factory) -> Path:
+    """A copy of the project whose smoke restitution study has run, once for every workflow test
+    (real Snakemake and LIGGGHTS drops). Tests read it and copy from it; none writes into it."""
+    work = copy_project(tmp_path_factory.mktemp("restitution"))
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *RESTITUTION_TARGETS,
+                           "--config", "scale=smoke"], cwd=work, capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return work
+
+
+def reran_restitution(proc: subprocess.CompletedProcess) -> bool:
+    """Whether a Snakemake run started from ``smoke_restitution``'s results ran a drop again."""
+    return "restitution_calibrate" in proc.stdout + proc.stderr or "restitution_sweep" in proc.stdout + proc.stderr
 
 
 def report_entries(work: Path, targets: list[str], scale: str = "smoke") -> dict:

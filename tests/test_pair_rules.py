@@ -1,6 +1,7 @@
 """The unlike-pair variants of the equivalence study: what they change in a heap's deck, and the
 heaps the `pair_rules` target plans (a real dry run)."""
 
+import re
 import subprocess
 import sys
 
@@ -56,11 +57,30 @@ def test_the_target_plans_the_paired_heaps(root, tmp_path):
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     t = config.load_tables(root, "smoke")
     rules = len(t["equivalence"]["pair_rules"]["rules"])
-    expected = rules * t["scale"]["equivalence"]["sweep_seeds"] + t["scale"]["equivalence"]["seeds"]
+    eq = t["scale"]["equivalence"]
+    expected = rules * eq["pair_rule_seeds"] + len(set(range(eq["seeds"])) | set(range(eq["pair_rule_seeds"])))
     counts = {line.split()[0]: int(line.split()[1]) for line in proc.stdout.splitlines()
               if len(line.split()) == 2 and line.split()[1].isdigit()}
     assert counts.get("equivalence_heap") == expected, proc.stdout
     assert counts.get("equivalence_pair_rules") == 1
+    assert counts.get("equivalence_pair_rules_power") == 1
+
+
+def test_more_pair_rule_seeds_than_reference_seeds_run_the_reference_heaps_they_pair_with(root, tmp_path):
+    from tests.conftest import copy_project
+
+    copy_project(tmp_path)
+    scale = tmp_path / "decks" / "scales" / "smoke.yaml"
+    text = scale.read_text()
+    assert text.count("pair_rule_seeds: 2 ") == 1, "test setup: the smoke scale's pair_rule_seeds moved"
+    scale.write_text(text.replace("pair_rule_seeds: 2 ", "pair_rule_seeds: 5 "))
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "pair_rules", "--config",
+                           "scale=smoke"], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    planned = set(re.findall(r"wildcards: variant=([^,]+), case=(\w+), seed=(\d+)", proc.stdout + proc.stderr))
+    rules = config.load_tables(root, "smoke")["equivalence"]["pair_rules"]["rules"]
+    assert planned == {(v, "mixture", str(s)) for v in ["reference", *(f"pair_rules-{r}" for r in rules)]
+                       for s in range(5)}
 
 
 def test_the_rules_combine_as_named():

@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from post import diagnosis_study
-from tests.conftest import copy_project, report_results
+from tests.conftest import copy_project, reran_restitution, report_results
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -42,6 +42,7 @@ def synthesize_and_diagnose(work, name, truth):
     path.write_text(yaml.safe_dump({"dataset": name, **truth, **DROPS}))
     proc = snakemake(work, "synthesize", "--config", "scale=smoke", f"truth={path}")
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert not reran_restitution(proc), "the shared restitution results were not reused"
     measured = work / "results" / "smoke" / "synthetic" / f"{name}.yaml"
     proc = snakemake(work, "diagnose", "--config", "scale=smoke", f"measured={measured}")
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -50,8 +51,8 @@ def synthesize_and_diagnose(work, name, truth):
 
 
 @pytest.fixture(scope="module")
-def diagnosed(tmp_path_factory):
-    work = copy_project(tmp_path_factory.mktemp("diagnosis"))
+def diagnosed(tmp_path_factory, smoke_restitution):
+    work = copy_project(tmp_path_factory.mktemp("diagnosis"), restitution_from=smoke_restitution)
     planted = synthesize_and_diagnose(work, "dataset-a", {"extension": "speed_dependent_restitution",
                                                         "value": PLANTED_EXPONENT, "seed": PLANTED_SEED})
     null = synthesize_and_diagnose(work, "dataset-b", {"extension": "none", "value": None, "seed": NULL_SEED})

@@ -18,26 +18,36 @@ from scipy import stats as sps
 
 from post import config, repose_study
 from post.equivalence_study import OBSERVABLES
-from tests.conftest import copy_project, report_entries, report_gaps
+from tests.conftest import copy_project, reran_restitution, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
 
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory):
-    work = tmp_path_factory.mktemp("equivalence")
-    copy_project(work)
+def smoke_run(tmp_path_factory, smoke_restitution):
+    work = copy_project(tmp_path_factory.mktemp("equivalence"), restitution_from=smoke_restitution)
     # the decks keep the reference's time step (only the bins differ); a larger one here makes the
     # shortcut differ in both, so that the time-step checks below can fail
     repose_table = work / "decks" / "repose.yaml"
     text = repose_table.read_text()
     assert text.count("rayleigh_fraction: 0.15") == 1, "test setup: the heap's time step moved in decks/repose.yaml"
     repose_table.write_text(text.replace("rayleigh_fraction: 0.15", "rayleigh_fraction: 0.2"))
+    # two values per sweep (with the reference, three points: a line and its lack of fit) and the
+    # powered test on one case: 12 heaps fewer than the table's, every check below as strict
+    table = work / "decks" / "equivalence.yaml"
+    text = table.read_text()
+    for old, new in (("rayleigh_fraction: [0.2, 0.25, 0.3, 0.4]", "rayleigh_fraction: [0.2, 0.3]"),
+                     ("youngs_modulus_cap: [3.0e6, 1.0e6, 3.0e5, 1.0e5]", "youngs_modulus_cap: [1.0e6, 1.0e5]"),
+                     ("cases: [mixture, sand]}", "cases: [mixture]}")):
+        assert text.count(old) == 1, f"test setup: {old!r} moved in decks/equivalence.yaml"
+        text = text.replace(old, new)
+    table.write_text(text)
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2", "equivalence", "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert not reran_restitution(proc), "the shared restitution results were not reused"
     return work
 
 
@@ -203,6 +213,7 @@ def test_the_powered_test_pairs_only_new_seeds(smoke_run):
                                                for c in tables["equivalence"]["powered"]["cases"] for s in new_seeds)
     out = smoke_run / "results" / "smoke" / "equivalence"
     powered = pd.read_csv(out / "powered.csv")
-    assert set(powered["variant"]) == {"rayleigh_fraction-0.2"} and set(powered["case"]) == {"mixture", "sand"}
+    assert set(powered["variant"]) == {"rayleigh_fraction-0.2"}
+    assert set(powered["case"]) == set(tables["equivalence"]["powered"]["cases"]) == {"mixture"}  # the fixture's
     assert (powered["n_seeds"] == len(new_seeds)).all()
     assert "This run" in (out / "powered.caption.rst").read_text()

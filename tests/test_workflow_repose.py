@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import copy_project, report_entries, report_gaps
+from tests.conftest import copy_project, reran_restitution, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -24,14 +24,14 @@ SMOKE_TARGETS = ["results/smoke/repose/summary.csv", "results/smoke/segregation/
                  "results/smoke/segregation/summary_stats.html"]
 
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory, root):
-    work = tmp_path_factory.mktemp("repose")
-    copy_project(work)
+def smoke_run(tmp_path_factory, smoke_restitution):
+    work = copy_project(tmp_path_factory.mktemp("repose"), restitution_from=smoke_restitution)
     proc = subprocess.run(
         [sys.executable, "-m", "snakemake", "--cores", "2", *SMOKE_TARGETS, "--config", "scale=smoke"],
         cwd=work, capture_output=True, text=True, timeout=1500,
     )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    assert not reran_restitution(proc), "the shared restitution results were not reused"
     return work / "results" / "smoke" / "repose"
 
 

@@ -1,14 +1,11 @@
 """The restitution study end to end: a real Snakemake run of the smoke scale with real LIGGGHTS."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
 
 from post import config, restitution
-from tests.conftest import copy_project, report_entries, report_gaps
+from tests.conftest import RESTITUTION_TARGETS, report_entries, report_gaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -16,17 +13,10 @@ REPORT_PAGES = ["results/smoke/restitution/calibration.html", "results/smoke/res
 
 
 @pytest.fixture(scope="module")
-def smoke_run(tmp_path_factory, root):
-    work = tmp_path_factory.mktemp("restitution")
-    copy_project(work)
-    proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "--cores", "2",
-         "results/smoke/restitution/calibration.csv", "results/smoke/restitution/alpha_vs_zeta.csv",
-         *REPORT_PAGES, "--config", "scale=smoke"],
-        cwd=work, capture_output=True, text=True, timeout=900,
-    )
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
-    return work / "results" / "smoke" / "restitution"
+def smoke_run(smoke_restitution):
+    # the session's one smoke restitution run (tests/conftest.py), shared with the heap studies
+    assert set(REPORT_PAGES) <= set(RESTITUTION_TARGETS)
+    return smoke_restitution / "results" / "smoke" / "restitution"
 
 
 def test_alpha_vs_zeta_follows_e_squared_not_eq1(smoke_run):

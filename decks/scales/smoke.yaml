@@ -22,6 +22,7 @@ equivalence:
   seeds: 3            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 3     # 1500-particle heaps have no slope: three times the margins, a plumbing check
   sweep_seeds: 2       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
+  pair_rule_seeds: 2   # per unlike-pair rule (paired with the first reference heaps)
   powered_seeds: 5     # seeds 3-4, two new pairs: a plumbing check at this scale
 diagnosis:
   particles: 1500      # heaps this small have no slope: the smoke diagnosis is for drop-test datasets

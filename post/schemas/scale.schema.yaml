@@ -49,11 +49,12 @@ properties:
   equivalence:
     type: object
     additionalProperties: false
-    required: [seeds, margin_factor, sweep_seeds, powered_seeds]
+    required: [seeds, margin_factor, sweep_seeds, pair_rule_seeds, powered_seeds]
     properties:
       seeds: {type: integer, minimum: 2, description: paired seeds per case (a paired interval needs two)}
       margin_factor: {type: number, minimum: 1, description: decks/equivalence.yaml's margins times this (wider for heaps too small to have a slope)}
       sweep_seeds: {type: integer, minimum: 2, description: seeds per value of the sweeps (the first reference seeds; no larger than seeds)}
+      pair_rule_seeds: {type: integer, minimum: 2, description: "seeds 0 to pair_rule_seeds - 1 of each unlike-pair rule (decks/equivalence.yaml, pair_rules), paired with the reference heaps of the same seeds; its pair count chosen from results/equivalence/pair_rules_power.csv"}
       powered_seeds: {type: integer, minimum: 4, description: "the powered test (decks/equivalence.yaml, powered) pairs seeds from `seeds` (the pilots' seeds, left out) to powered_seeds - 1; its pair count chosen from results/equivalence/power.csv"}
   diagnosis:
     type: object

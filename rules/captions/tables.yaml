@@ -45,6 +45,11 @@ equivalence:
     Paired tests of the sand-rubber pair rules against the materials table's choice.
   pair_rules_cost: >-
     Paired cost ratios of the pair-rule heaps.
+  pair_rules_power: >-
+    The pairs each pair rule's test would need: per rule and observable, the paired test's power
+    against the number of pairs, the rule's own paired spread taken as the truth, at a true difference
+    of 0 and at the observed mean; pairs_for_target: the fewest pairs reaching the target power
+    (empty: not reached by the largest count listed).
   power: >-
     The paired test's power against the number of pairs: per pilot (the bisection, the shortcut test),
     variant, case and observable, the probability of declaring equivalence within the margin when the
