@@ -658,8 +658,10 @@ def power_summary(runs):
     """Per planted candidate and magnitude (and the null, candidate ``none``), from the per-dataset
     rows of `power`: the datasets' count; the shares naming the right cause, a wrong one, and (null)
     any cause; the share whose planted value lies inside the reported 95 % interval; the held-out
-    gain's median and minimum; and ``all_three``, the share meeting what a planted-effect test asks
-    (right cause, truth in the interval, gain >= `TEST_GAIN`), from which a test's magnitude is chosen."""
+    gain's median and minimum; ``all_three``, the share meeting what a planted-effect test asks
+    (right cause, truth in the interval, gain >= `TEST_GAIN`), from which a test's magnitude is chosen;
+    and why nothing was named where that is a reason to read (``not_separated``: two candidates
+    within the decisive margin; ``finite_size``: refused by the size check), as shares."""
     import pandas as pd
 
     summary = []
@@ -676,7 +678,9 @@ def power_summary(runs):
                         "interval_coverage": float(inside.mean()) if planted_row else None,
                         "median_gain": float(gains.median()) if planted_row else None,
                         "min_gain": float(gains.min()) if planted_row else None,
-                        "all_three": float(met.mean()) if planted_row else None})
+                        "all_three": float(met.mean()) if planted_row else None,
+                        "not_separated": float(g["reason"].eq(diagnosis.NOT_SEPARATED).mean()),
+                        "finite_size": float(g["reason"].eq(diagnosis.SIZE_ARTEFACT).mean())})
     return pd.DataFrame(summary)
 
 

@@ -32,15 +32,17 @@ def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
 
     # five datasets at one magnitude: all three conditions met, gain too small, truth outside the
     # interval, a wrong cause, no fit; and two null datasets, one false alarm. Written as `power` writes them.
-    row = dict(candidate="size_ratio", value=1.3, named_cause="size_ratio", right=True, wrong=False,
-               in_interval=True, gain=2.5)
+    row = dict(candidate="size_ratio", value=1.3, named_cause="size_ratio", reason=diagnosis.NAMED, right=True,
+               wrong=False, in_interval=True, gain=2.5)
     rows = [row, {**row, "gain": 1.7}, {**row, "in_interval": False},
             {**row, "named_cause": "rubber_density", "right": False, "wrong": True, "gain": 3.0},
             # no fit at all: a missing entry counts as not met, not as true
-            {**row, "named_cause": None, "right": False, "in_interval": None, "gain": None},
-            dict(candidate="none", value=None, named_cause=None, right=None, wrong=False, in_interval=None, gain=None),
-            dict(candidate="none", value=None, named_cause="cohesion", right=None, wrong=True, in_interval=None,
-                 gain=1.6)]
+            {**row, "named_cause": None, "reason": diagnosis.SIZE_ARTEFACT, "right": False, "in_interval": None,
+             "gain": None},
+            dict(candidate="none", value=None, named_cause=None, reason=diagnosis.NOT_SEPARATED, right=None,
+                 wrong=False, in_interval=None, gain=None),
+            dict(candidate="none", value=None, named_cause="cohesion", reason=diagnosis.NAMED, right=None, wrong=True,
+                 in_interval=None, gain=1.6)]
     pd.DataFrame(rows).to_csv(tmp_path / "power_runs.csv", index=False)
     assert diagnosis_study.main(["power-table", "--out", str(tmp_path)]) == 0
     table = pd.read_csv(tmp_path / "power.csv").set_index("candidate")
@@ -50,6 +52,9 @@ def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
     assert planted["all_three"] == 0.2          # only the first meets every condition
     assert planted["median_gain"] == 2.5 and planted["min_gain"] == 1.7
     assert null["datasets"] == 2 and null["false_alarm"] == 0.5
+    # why nothing was named, where the reason says something about the design
+    assert planted["finite_size"] == 0.2 and planted["not_separated"] == 0.0
+    assert null["not_separated"] == 0.5 and null["finite_size"] == 0.0
     assert (tmp_path / "power.png").stat().st_size > 10_000
 
 
