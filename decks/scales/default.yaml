@@ -22,7 +22,7 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
-  pair_rule_seeds: 3   # per unlike-pair rule: pair_rules_power.csv gives the pairs that would resolve each observable
+  pair_rule_seeds: 6   # per unlike-pair rule: pair_rules_power.csv gives the pairs that would resolve each observable
   powered_seeds: 24    # seeds 6-23: 18 new pairs (power.csv: the mixture's laboratory angle 0.88 at 18; sand's slicing angle 0.64)
 diagnosis:
   particles: 6000      # per heap, as the studies (the smallest count with a slope)
