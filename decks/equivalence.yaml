@@ -52,8 +52,8 @@ sweeps:
 
 # Unlike-pair rules: the paper gives no rule for the sand-rubber pair; decks/materials.yaml's
 # pair_rules are a choice (restitution min, frictions mean). Each rule here replaces them for
-# restitution and both frictions, on the reference procedure and the sweep seeds (paired with the
-# reference heaps), tested against the margins above: results/equivalence/pair_rules.csv says
+# restitution and both frictions, on the reference procedure and the scale's pair_rule_seeds (paired
+# with the reference heaps of the same seeds), tested against the margins above: results/equivalence/pair_rules.csv says
 # which observables depend on the choice (`snakemake --cores 2 pair_rules`).
 pair_rules:
   case: mixture

@@ -35,7 +35,7 @@ rule equivalence:
 
 
 # The unlike-pair rules against the table's choice, on the reference heaps' seeds (paired):
-# `snakemake --cores 2 pair_rules` (about 50 min at the default scale for three rules at 3 pairs;
+# `snakemake --cores 2 pair_rules` (61 min at the default scale for three rules at 6 pairs, 24 heaps;
 # pair_rules_power.csv: the pairs that would resolve each observable, set by equivalence.pair_rule_seeds).
 rule pair_rules:
     input:
