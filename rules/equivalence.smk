@@ -163,8 +163,8 @@ rule equivalence_pair_rules:
         figure=captioned(f"{OUT}/equivalence/pair_rules.png", "Equivalence"),
         caption=caption_of(f"{OUT}/equivalence/pair_rules.png"),
     input:
-        expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json",
-               seed=sorted(set(EQUIVALENCE_SEEDS) | set(PAIR_RULE_SEEDS))),
+        # only the paired reference heaps: the test reads the seeds both ran
+        expand(f"{OUT}/equivalence/heaps/reference/{PAIR_RULE_CASE}/seed{{seed}}.json", seed=PAIR_RULE_SEEDS),
         expand(f"{OUT}/equivalence/heaps/{{variant}}/{PAIR_RULE_CASE}/seed{{seed}}.json",
                variant=PAIR_RULE_VARIANTS, seed=PAIR_RULE_SEEDS),
     params:

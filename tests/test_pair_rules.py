@@ -58,7 +58,7 @@ def test_the_target_plans_the_paired_heaps(root, tmp_path):
     t = config.load_tables(root, "smoke")
     rules = len(t["equivalence"]["pair_rules"]["rules"])
     eq = t["scale"]["equivalence"]
-    expected = rules * eq["pair_rule_seeds"] + len(set(range(eq["seeds"])) | set(range(eq["pair_rule_seeds"])))
+    expected = (rules + 1) * eq["pair_rule_seeds"]   # each rule's heaps and the reference heaps they pair with
     counts = {line.split()[0]: int(line.split()[1]) for line in proc.stdout.splitlines()
               if len(line.split()) == 2 and line.split()[1].isdigit()}
     assert counts.get("equivalence_heap") == expected, proc.stdout

@@ -22,7 +22,7 @@ equivalence:
   seeds: 6            # paired seeds per case: heaps with the shortcuts and with the reference decks
   margin_factor: 1     # the margins as stated
   sweep_seeds: 3       # per value of decks/equivalence.yaml's sweeps (the first reference seeds)
-  pair_rule_seeds: 3   # per unlike-pair rule, as the default scale
+  pair_rule_seeds: 6   # per unlike-pair rule, as the default scale
   powered_seeds: 24    # seeds 6-23, as the default scale; rerun power.csv at this scale to check it
 diagnosis:
   particles: 12000     # the paper's heap size
