@@ -93,6 +93,10 @@ def load_tables(root: str | Path = ".", scale: str = "default") -> dict:
     if eq_scale["sweep_seeds"] > eq_scale["seeds"]:
         raise TableError(f"{scale_path}: field 'equivalence.sweep_seeds': {eq_scale['sweep_seeds']} exceeds "
                          f"equivalence.seeds {eq_scale['seeds']} (the sweeps pair with the reference seeds)")
+    dg_scale = tables["scale"]["diagnosis"]
+    if dg_scale["design_heap_seeds"] > dg_scale["seeds"]:
+        raise TableError(f"{scale_path}: field 'diagnosis.design_heap_seeds': {dg_scale['design_heap_seeds']} exceeds "
+                         f"diagnosis.seeds {dg_scale['seeds']} (a design point's heaps are the baseline's first seeds)")
     if eq_scale["powered_seeds"] < eq_scale["seeds"] + 2:
         raise TableError(f"{scale_path}: field 'equivalence.powered_seeds': {eq_scale['powered_seeds']} leaves fewer than "
                          f"2 pairs after the pilots' equivalence.seeds {eq_scale['seeds']} (the powered test pairs "

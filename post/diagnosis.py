@@ -23,17 +23,22 @@ uncertainties are those of `post.measured.Measurement` (``value_si``, ``uncertai
 
    * Design (`design_points`): the baseline value plus n points evenly spaced over [low, high]
      (log-spaced when low > 0 and the range spans a decade or more), each run at every measured
-     condition with the same number of seeds.
+     condition; the baseline with the diagnosis's seeds, the spaced points' heaps with the scale's
+     ``design_heap_seeds`` (drops, about a second each, with every seed).
    * Surrogate (`fit_surrogate`), one per measured quantity: a polynomial (default quadratic) in x,
-     or in log x for a log-spaced design, fitted by weighted least squares to the per-point means,
-     weights n_j / s_p**2 with s_p the seed-to-seed standard deviation POOLED over the design
-     points. Pooled because with a handful of seeds per point each point's own standard deviation
-     is uncertain by tens of percent, and weighting by it lets a point whose seeds happen to agree
-     dominate the fit. The coefficients' covariance is s_p**2 (X' N X)^-1; predictions carry their
-     standard error, and intervals use Student t with the pooled degrees of freedom. At least
-     (number of coefficients + 1) design points are required, so that the lack of fit of the
-     polynomial is tested (``lack_of_fit_p``, an F test of the point means' scatter about it
-     against the seed noise).
+     or in log x for a log-spaced design, fitted by least squares to every seed's value (the point
+     means weighted by their seed counts), with ONE seed-to-seed variance s_p**2 for the whole
+     design: the fit's residual mean square, the spread within points and the point means' scatter
+     about the polynomial pooled (N - p degrees of freedom). One variance because with a handful of
+     seeds per point each point's own standard deviation is uncertain by tens of percent, and
+     weighting by it lets a point whose seeds happen to agree dominate the fit; the residual rather
+     than the within-point spread alone so that a design of single heaps beside a replicated
+     baseline has degrees of freedom, and a polynomial that misses the response widens its
+     intervals. The coefficients' covariance is s_p**2 (X' N X)^-1; predictions carry their
+     standard error, and intervals use Student t with N - p degrees of freedom. At least
+     (number of coefficients + 1) design points and one replicated point are required, so that
+     the lack of fit of the polynomial is tested (``lack_of_fit_p``, an F test of the point means'
+     scatter about it against the within-point spread).
    * Fit (`fit_parameter`): chi2(x) = sum_i r_i(x)**2 / V_i(x) over the measurements held in the
      fit, r_i = f_i(x) - y_i and V_i = u_i**2 + se_i(x)**2 (measurement variance plus the
      surrogate's prediction variance), profiled over a fine grid of the range; L(x) ~ exp(-chi2/2).
@@ -314,10 +319,11 @@ class Surrogate:
 
     The polynomial is in t = (u - center) / scale, u = log x when ``log_x`` else x (scaled so the
     design spans [-1, 1]: a well-conditioned fit). ``coefficients`` (p,) lowest order first,
-    ``covariance`` (p, p); ``pooled_sd`` the seed-to-seed standard deviation pooled over the design
-    points with ``dof`` = sum(n_j - 1); ``point_means``, ``point_n`` (J,) the data of the fit;
-    ``lack_of_fit_p`` the F test of the polynomial against the point means (small: the polynomial
-    does not follow the response; NaN when the seed noise is zero).
+    ``covariance`` (p, p); ``pooled_sd`` the seed-to-seed standard deviation, the fit's residual
+    (pure error and lack of fit pooled) with ``dof`` = N - p; ``point_means``, ``point_n`` (J,) the
+    data of the fit; ``lack_of_fit_p`` the F test of the point means' scatter about the polynomial
+    against the pure error (small: the polynomial does not follow the response; NaN when the
+    replicated points' seeds agree exactly).
     """
 
     x_design: np.ndarray
@@ -355,12 +361,17 @@ class Surrogate:
 
 
 def fit_surrogate(x_design, samples_per_point: Sequence, *, degree: int = 2, log_x: bool = False) -> Surrogate:
-    """Weighted least-squares polynomial of degree ``degree`` through per-seed values.
+    """Least-squares polynomial of degree ``degree`` through per-seed values.
 
     ``x_design``: (J,) distinct parameter values; ``samples_per_point``: J arrays of per-seed values
-    of one measured quantity (at least 2 seeds each). Refuses fewer than degree + 2 design points
-    (one more than the coefficients, so the polynomial's lack of fit can be tested), NaN, and zero
-    seed noise at every point (the weights would be infinite).
+    of one measured quantity, one or more per point (a design may replicate only its baseline). The
+    seed-to-seed variance is the fit's residual mean square over all values, N - p degrees of
+    freedom: the spread within points (pure error) and the point means' scatter about the
+    polynomial (lack of fit) pooled, so a polynomial that misses the response widens its own
+    intervals rather than narrowing them. Refuses fewer than degree + 2 design points (one more than
+    the coefficients, so the lack of fit can be tested), a design without a point of two or more
+    seeds (seed noise and lack of fit could not be told apart), NaN, and a zero residual (the
+    weights would be infinite).
     """
     x = np.asarray(x_design, dtype=float)
     p = degree + 1
@@ -375,27 +386,33 @@ def fit_surrogate(x_design, samples_per_point: Sequence, *, degree: int = 2, log
         raise ValueError("a surrogate in log x needs positive design points")
     samples = [np.asarray(s, dtype=float).ravel() for s in samples_per_point]
     for j, s in enumerate(samples):
-        if len(s) < 2:
-            raise ValueError(f"design point {j} (x = {x[j]:g}): {len(s)} seed(s); at least 2 are needed")
+        if len(s) < 1:
+            raise ValueError(f"design point {j} (x = {x[j]:g}): no simulated value")
         if not np.isfinite(s).all():
             raise ValueError(f"design point {j} (x = {x[j]:g}): the simulated values contain NaN or inf")
     n = np.array([len(s) for s in samples])
+    pure_dof = int((n - 1).sum())
+    if pure_dof < 1:
+        raise ValueError("no design point has two or more seeds: the seed-to-seed spread cannot be told apart "
+                         "from the polynomial's lack of fit (replicate at least the baseline)")
     means = np.array([s.mean() for s in samples])
-    dof = int((n - 1).sum())
-    pooled_var = float(sum(((s - s.mean()) ** 2).sum() for s in samples) / dof)
-    if pooled_var == 0.0:
-        raise ValueError("the simulated values have no seed-to-seed spread at any design point")
+    pure_ss = float(sum(((s - s.mean()) ** 2).sum() for s in samples))
     u = np.log(x) if log_x else x
     center, scale = (u.max() + u.min()) / 2, (u.max() - u.min()) / 2
     design = np.vander((u - center) / scale, p, increasing=True)
     normal = design.T @ (n[:, None] * design)
-    covariance = pooled_var * np.linalg.inv(normal)
     beta = np.linalg.solve(normal, design.T @ (n * means))
     lof_dof = len(x) - p
-    f = (float(n @ (means - design @ beta) ** 2) / lof_dof) / pooled_var
+    lof_ss = float(n @ (means - design @ beta) ** 2)
+    dof = pure_dof + lof_dof
+    residual_var = (pure_ss + lof_ss) / dof
+    if residual_var <= (1e-12 * max(1.0, float(np.abs(means).max()))) ** 2:   # zero but for rounding
+        raise ValueError("the simulated values have no seed-to-seed spread and lie on the polynomial")
+    covariance = residual_var * np.linalg.inv(normal)
+    lof_p = float(stats.f.sf((lof_ss / lof_dof) / (pure_ss / pure_dof), lof_dof, pure_dof)) if pure_ss > 0 else math.nan
     return Surrogate(x_design=x, point_means=means, point_n=n, degree=degree, log_x=log_x, center=float(center),
                      scale=float(scale), coefficients=beta, covariance=covariance,
-                     pooled_sd=math.sqrt(pooled_var), dof=dof, lack_of_fit_p=float(stats.f.sf(f, lof_dof, dof)))
+                     pooled_sd=math.sqrt(residual_var), dof=dof, lack_of_fit_p=lof_p)
 
 
 # --------------------------------------------------------------------------- 2c. fit

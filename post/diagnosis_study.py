@@ -256,11 +256,26 @@ def execute(job: Job) -> tuple[dict, bool]:
     return obs, True
 
 
-class Campaign:
-    """Runs jobs (deduplicated by deck, two at a time by default) and counts the new ones."""
+class MissingRuns(RuntimeError):
+    """A cached-only diagnosis needs simulations that are not in the run cache."""
 
-    def __init__(self, workers: int = 1):
+
+def is_cached(job: Job) -> bool:
+    """Whether ``job``'s directory holds a finished run of the same deck."""
+    done = Path(job.workdir) / "observables.json"
+    return done.exists() and json.loads(done.read_text()).get("key") == job.key
+
+
+class Campaign:
+    """Runs jobs (deduplicated by deck, two at a time by default) and counts the new ones.
+
+    ``cached_only``: run nothing; a stage that needs a run not in the cache raises `MissingRuns`
+    (to recompute a diagnosis or a power table from its runs, e.g. beside other simulations).
+    """
+
+    def __init__(self, workers: int = 1, cached_only: bool = False):
         self.workers = max(1, int(workers))
+        self.cached_only = cached_only
         self.results: dict[str, dict] = {}
         self.new_runs = 0
 
@@ -269,6 +284,11 @@ class Campaign:
         if todo:
             print(f"[diagnosis] {what}: {len(todo)} distinct runs ({len(jobs)} asked)", file=sys.stderr, flush=True)
         items = list(todo.values())
+        if self.cached_only:
+            missing = [j for j in items if not is_cached(j)]
+            if missing:
+                raise MissingRuns(f"{what}: {len(missing)} of {len(items)} runs are not in the cache (first: "
+                                  f"{missing[0].kind} {missing[0].workdir}); run without --cached-only")
         if self.workers > 1 and len(items) > 1:
             with ProcessPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
                 outcomes = list(pool.map(execute, items))
@@ -307,11 +327,29 @@ def _samples(campaign: Campaign, tables: dict, e: dict, settings: list[Setting],
     return {s: out[i * n:(i + 1) * n] for i, s in enumerate(settings)}
 
 
+def point_groups(design: diagnosis.Design, x: float, settings: list[Setting], seeds: list[int],
+                 heap_seeds: list[int]) -> list[tuple[list[Setting], list[int]]]:
+    """The (settings, seeds) a design point runs: the baseline every seed (its seed noise is the
+    surrogate's replicated point); a spaced point its drops with every seed (a second each) and
+    its heaps with ``heap_seeds`` (the scale's design_heap_seeds)."""
+    if abs(x - design.baseline) <= 1e-9 * (design.high - design.low):
+        return [(settings, seeds)]
+    return [([s for s in settings if s.kind == "drop"], seeds), ([s for s in settings if s.kind != "drop"], heap_seeds)]
+
+
+def _point_samples(campaign: Campaign, tables: dict, e: dict, groups, runs: Path, what: str) -> dict[Setting, list[dict]]:
+    out: dict[Setting, list[dict]] = {}
+    for settings, seeds in groups:
+        if settings:
+            out.update(_samples(campaign, tables, e, settings, seeds, runs, what))
+    return out
+
+
 # --------------------------------------------------------------------------- synthesize
 
 
 def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[str], runs: Path, out: Path,
-               workers: int = 1) -> dict:
+               workers: int = 1, cached_only: bool = False) -> dict:
     """A measured-data file from a truth file: the baseline with the planted extension at its value.
 
     Each measured value is the mean of ``diagnosis.replicates`` simulations (seeds from
@@ -344,7 +382,7 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
                     continue
                 wanted.append((study, name, {"rubber_fraction": float(f)}))
     settings = sorted({setting_of(s, c) for s, _, c in wanted})
-    samples = _samples(Campaign(workers), tables, e, settings, seeds, runs, f"synthesize {truth.dataset}")
+    samples = _samples(Campaign(workers, cached_only), tables, e, settings, seeds, runs, f"synthesize {truth.dataset}")
     rng = np.random.default_rng([truth.seed, 7])
     items = []
     for study, name, cond in wanted:
@@ -387,10 +425,13 @@ def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting
 
 
 def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
-             workers: int = 1, figures: bool = True, candidates: list[str] | None = None) -> dict:
+             workers: int = 1, figures: bool = True, candidates: list[str] | None = None,
+             cached_only: bool = False, design_heap_seeds: int | None = None) -> dict:
     """Diagnose one measured-data file; writes diagnosis.json, report.md and (``figures``) the figures
     into ``outdir``. ``candidates``: a subset of decks/extensions.yaml (default all), e.g. to afford
-    a large scale; the report names the candidates that were tried."""
+    a large scale; the report names the candidates that were tried. ``design_heap_seeds``: heaps
+    per spaced design point instead of the scale's (to compare designs on cached runs);
+    ``cached_only``: run nothing (`Campaign`)."""
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
     if candidates is not None:   # a subset; an empty one diagnoses the baseline (and size check) alone
@@ -403,7 +444,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     dscale = tables["scale"]["diagnosis"]
     seeds = list(range(dscale["seeds"]))
-    campaign = Campaign(workers)
+    campaign = Campaign(workers, cached_only)
     ms = data.measurements
     settings_of = [setting_of(m.study, m.conditions) for m in ms]
     settings = sorted(set(settings_of))
@@ -451,10 +492,15 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate = [], {}
+    n_heap_seeds = dscale["design_heap_seeds"] if design_heap_seeds is None else int(design_heap_seeds)
+    if not 1 <= n_heap_seeds <= len(seeds):
+        raise config.TableError(f"design_heap_seeds {n_heap_seeds}: must be 1 to diagnosis.seeds ({len(seeds)})")
+    heap_seeds = seeds[:n_heap_seeds]
     for name, ext in exts.items():
         design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
-        point_samples = [_samples(campaign, extensions.apply(tables, ext, x), e, settings + proposals, seeds, runs,
-                                  f"{name} = {x:.4g}") for x in design.points]
+        point_samples = [_point_samples(campaign, extensions.apply(tables, ext, x), e,
+                                        point_groups(design, x, settings + proposals, seeds, heap_seeds), runs,
+                                        f"{name} = {x:.4g}") for x in design.points]
         surrogates = [diagnosis.fit_surrogate(design.points, [values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
@@ -551,7 +597,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                               "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
                               "statistic": "log10 Bayes factor against the baseline, uniform prior over the range",
                               "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
-                              "design": per_candidate[r.name]["design"].describe(),
+                              "design": per_candidate[r.name]["design"].describe()
+                              + f"; heaps: {len(heap_seeds)} seed(s) per spaced point, {len(seeds)} at the baseline",
                               "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"]),
                               # in-sample, at the fitted value: how much of the baseline's misfit the
                               # candidate can remove at all (the held-out gain says whether it predicts)
@@ -571,7 +618,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         "next_measurement": next_m,
         "n_dem_runs": campaign.new_runs,
         "n_runs_used": len(campaign.results),
-        "seeds": seeds, "design_points": dscale["design_points"], "particles": dscale["particles"],
+        "seeds": seeds, "design_points": dscale["design_points"], "design_heap_seeds": len(heap_seeds),
+        "particles": dscale["particles"],
         "thresholds": {k: getattr(thresholds, k) for k in thresholds.__dataclass_fields__},
     }
     outdir.mkdir(parents=True, exist_ok=True)
@@ -586,12 +634,57 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     return out
 
 
+def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs: Path,
+         candidates: list[str] | None = None) -> dict:
+    """The simulations a diagnosis of ``measured_path`` would ask for, without running any: distinct
+    runs by stage and kind (drops; heaps by particle count), and how many are already cached.
+    The stages are `diagnose`'s: the baseline with its proposals, the size check's heaps, and each
+    candidate's design (`point_groups`). ``restitution_e``: material -> calibrated e."""
+    data = measured.load_measured(measured_path, root)
+    tables = config.load_tables(root, scale)
+    exts = extensions.load_extensions(tables, root)
+    if candidates is not None:
+        unknown = [c for c in candidates if c not in exts]
+        if unknown:
+            raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml (known: {', '.join(exts)})")
+        exts = {c: exts[c] for c in candidates}
+    table = _diagnosis_table(root)
+    dscale = tables["scale"]["diagnosis"]
+    seeds = list(range(dscale["seeds"]))
+    heap_seeds = seeds[:dscale["design_heap_seeds"]]
+    settings = sorted({setting_of(m.study, m.conditions) for m in data.measurements})
+    proposals = _proposal_settings(tables, table, set(settings))
+    stages = [("baseline", tables, [(settings + proposals, seeds)])]
+    heaps = [s for s in settings if s.kind == "heap"]
+    if dscale.get("size_check_particles") and heaps:
+        large = {**tables, "scale": {**tables["scale"], "diagnosis": {**dscale, "particles": dscale["size_check_particles"]}}}
+        stages.append(("size check", large, [(heaps, seeds)]))
+    for name, ext in exts.items():
+        design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
+        for x in design.points:
+            stages.append((name, extensions.apply(tables, ext, x),
+                           point_groups(design, x, settings + proposals, seeds, heap_seeds)))
+    seen: dict[str, Job] = {}
+    rows = []
+    for what, t, groups in stages:
+        for group_settings, group_seeds in groups:
+            for st in group_settings:
+                for k in group_seeds:
+                    job = prepare(t, restitution_e, st, k, runs)
+                    if job.key in seen:
+                        continue
+                    seen[job.key] = job
+                    particles = job.payload["context"]["n_particles"] if job.kind == "heap" else None
+                    rows.append({"stage": what, "kind": job.kind, "particles": particles, "cached": is_cached(job)})
+    return {"dataset": data.dataset, "scale": scale, "candidates": list(exts), "runs": rows}
+
+
 # --------------------------------------------------------------------------- power
 
 
 def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdir: Path, planted: dict[str, list[float]],
           seeds: list[int], null_seeds: list[int], observables: list[str], conditions: dict, workers: int = 1,
-          candidates: list[str] | None = None):
+          candidates: list[str] | None = None, cached_only: bool = False, design_heap_seeds: int | None = None):
     """How often the diagnosis names the planted cause, a wrong one, or one where none was planted.
 
     ``planted``: candidate -> magnitudes; each (candidate, magnitude, truth seed) and each null seed
@@ -623,9 +716,9 @@ def power(root: Path, scale: str, restitution_csvs: list[str], runs: Path, outdi
         tpath.parent.mkdir(parents=True, exist_ok=True)
         tpath.write_text(yaml.safe_dump(truth, sort_keys=False))
         mpath = outdir / "synthetic" / f"{name}.yaml"
-        synthesize(root, scale, tpath, restitution_csvs, runs, mpath, workers)
+        synthesize(root, scale, tpath, restitution_csvs, runs, mpath, workers, cached_only)
         d = diagnose(root, scale, mpath, restitution_csvs, runs, outdir / "diagnoses" / name, workers, figures=False,
-                     candidates=candidates)
+                     candidates=candidates, cached_only=cached_only, design_heap_seeds=design_heap_seeds)
         ev = d["evidence"].get(cand) if cand else None
         rows.append({"dataset": name, "candidate": cand or "none", "value": value, "truth_seed": k,
                      "named_cause": d["named_cause"],
@@ -652,6 +745,53 @@ def _baselines(root: Path, scale: str) -> dict[str, float]:
 
 #: The held-out gain a planted-effect test asks for (tests/test_workflow_diagnosis*.py).
 TEST_GAIN = 2.0
+
+
+def compare_designs(runs_by_design: dict, reference: str, margin: float, alpha: float = 0.05):
+    """Designs compared on the same synthetic datasets, paired by dataset (`power` rows recomputed
+    from cached runs with another design, e.g. ``--design-heap-seeds``).
+
+    ``runs_by_design``: design label -> `power` rows (DataFrame: ``set``, ``dataset``, ``candidate``,
+    ``named_cause``, ``right``, ``wrong``, ``in_interval``), every design over the same datasets.
+    Per design other than ``reference`` and per share (right cause, wrong cause and truth in the
+    interval over the planted datasets; the false alarm over the null ones): the paired
+    differences design - reference (1 or -1 where the two disagree), their (1 - 2 alpha) interval
+    and the paired TOST's verdict at ``margin`` (a share, e.g. 0.10: the targets' own step), with
+    how many datasets moved up and down; and the share of datasets given the same verdict (the same
+    named cause or none). Raises on designs over different datasets.
+    """
+    import pandas as pd
+
+    from post import stats as pstats
+
+    key = ["set", "dataset"]
+    ref = runs_by_design[reference].set_index(key).sort_index()
+    rows = []
+    for label, runs in runs_by_design.items():
+        if label == reference:
+            continue
+        other = runs.set_index(key).sort_index()
+        if not other.index.equals(ref.index):
+            missing = sorted(set(ref.index) ^ set(other.index))[:3]
+            raise ValueError(f"design {label!r} and the reference {reference!r} are not over the same datasets "
+                             f"(e.g. {missing}): a paired comparison needs the same synthetic data")
+        planted = ref["candidate"] != "none"
+        same = (ref["named_cause"].fillna("-") == other["named_cause"].fillna("-"))
+        shares = [("right_cause", "right", planted), ("wrong_cause", "wrong", planted),
+                  ("interval_coverage", "in_interval", planted), ("false_alarm", "wrong", ~planted)]
+        for share, col, mask in shares:
+            if mask.sum() < 2:
+                continue
+            a = ref.loc[mask, col].astype(float).to_numpy()
+            b = other.loc[mask, col].astype(float).to_numpy()
+            eq = pstats.tost_paired(a, b, margin, alpha)
+            rows.append({"design": label, "reference": reference, "share": share, "datasets": int(mask.sum()),
+                         "reference_share": float(a.mean()), "design_share": float(b.mean()),
+                         "up": int((b > a).sum()), "down": int((b < a).sum()), "difference": eq.mean_difference,
+                         "ci_low": eq.ci_low, "ci_high": eq.ci_high, "margin": margin, "p_tost": eq.p_tost,
+                         "verdict": eq.verdict, "resolved_below": eq.resolved_below,
+                         "same_verdict": float(same[mask].mean())})
+    return pd.DataFrame(rows)
 
 
 def power_summary(runs):
@@ -947,13 +1087,22 @@ def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m post.diagnosis_study", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
-    for name in ("synthesize", "diagnose", "power"):
+    for name in ("synthesize", "diagnose", "power", "plan"):
         p = sub.add_parser(name)
         p.add_argument("--root", default=".")
         p.add_argument("--scale", default="default")
         p.add_argument("--restitution", nargs="+", required=True, help="restitution calibration CSVs")
         p.add_argument("--runs", required=True, help="run cache directory (shared by every dataset)")
+        if name == "plan":
+            p.add_argument("--measured", required=True)
+            p.add_argument("--candidates", nargs="*", default=None)
+            continue
         p.add_argument("--workers", type=int, default=1, help="simulations at a time (each of the scale's ranks)")
+        p.add_argument("--cached-only", action="store_true",
+                       help="run no simulation: recompute from the run cache, refusing if a run is missing")
+        if name in ("diagnose", "power"):
+            p.add_argument("--design-heap-seeds", type=int, default=None,
+                           help="heaps per spaced design point (default: the scale's diagnosis.design_heap_seeds)")
         if name == "synthesize":
             p.add_argument("--truth", required=True)
             p.add_argument("--out", required=True, help="measured-data YAML to write")
@@ -974,11 +1123,43 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--candidates", nargs="*", default=None,
                            help="a subset of decks/extensions.yaml (default all; none given: the baseline alone)")
             p.add_argument("--out", required=True, help="output directory")
+    cmp = sub.add_parser("compare-designs", help="paired comparison of designs on the same synthetic datasets")
+    cmp.add_argument("--design", nargs="+", action="append", required=True, metavar="LABEL=DIR",
+                     help="a design's label and the power runs' output directories (repeat per design)")
+    cmp.add_argument("--reference", required=True, help="the label compared against")
+    cmp.add_argument("--margin", type=float, default=0.10, help="equivalence margin of a share")
+    cmp.add_argument("--out", required=True, help="CSV to write")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
     table.add_argument("--root", default=".")
     table.add_argument("--scale", default=None, help="the power run's scale: its candidates' baselines in the figure")
     args = parser.parse_args(argv)
+    if args.command == "compare-designs":
+        import pandas as pd
+
+        from post.io import write_csv
+        by_design = {}
+        for group in args.design:
+            label, _, first = group[0].partition("=")
+            frames = []
+            for d in [first, *group[1:]]:
+                path = Path(d) / "power_runs.csv"
+                if not path.exists():
+                    print(f"error: {path}: no such file (run `power` first)", file=sys.stderr)
+                    return 2
+                frames.append(pd.read_csv(path).assign(set=Path(d).name))
+            by_design[label] = pd.concat(frames, ignore_index=True)
+        if args.reference not in by_design:
+            print(f"error: --reference {args.reference!r} is none of the designs ({', '.join(by_design)})", file=sys.stderr)
+            return 2
+        try:
+            table = compare_designs(by_design, args.reference, args.margin)
+        except ValueError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+        write_csv(table, Path(args.out))
+        print(table.to_string(index=False))
+        return 0
     if args.command == "power-table":
         import pandas as pd
 
@@ -995,6 +1176,21 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     root = Path(args.root)
     try:
+        if args.command == "plan":
+            import pandas as pd
+
+            tables = config.load_tables(root, args.scale)
+            e = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
+            p = plan(root, args.scale, Path(args.measured), e, Path(args.runs), args.candidates)
+            df = pd.DataFrame(p["runs"])
+            df["particles"] = df["particles"].fillna(0).astype(int)
+            table = df.groupby(["stage", "kind", "particles"], sort=False).agg(runs=("cached", "size"),
+                                                                               cached=("cached", "sum"))
+            print(f"{p['dataset']} at scale {p['scale']}, candidates {', '.join(p['candidates']) or 'none'}:")
+            print(table.to_string())
+            totals = df.groupby(["kind", "particles"]).agg(runs=("cached", "size"), cached=("cached", "sum"))
+            print("\ntotal distinct runs:\n" + totals.to_string())
+            return 0
         if args.command == "power":
             planted = {}
             for item in args.planted:
@@ -1004,16 +1200,18 @@ def main(argv: list[str] | None = None) -> int:
                                                              ("rubber_fraction", args.rubber_fractions)) if values}
             _, summary = power(root, args.scale, args.restitution, Path(args.runs), Path(args.out), planted,
                                list(range(args.seeds)), list(range(args.null_seeds)), args.observables, conditions,
-                               args.workers, candidates=args.candidates)
+                               args.workers, candidates=args.candidates, cached_only=args.cached_only,
+                               design_heap_seeds=args.design_heap_seeds)
             print(summary.to_string(index=False))
         elif args.command == "synthesize":
             synthesize(root, args.scale, Path(args.truth), args.restitution, Path(args.runs), Path(args.out),
-                       args.workers)
+                       args.workers, args.cached_only)
         else:
             d = diagnose(root, args.scale, Path(args.measured), args.restitution, Path(args.runs), Path(args.out),
-                         args.workers, candidates=args.candidates)
+                         args.workers, candidates=args.candidates, cached_only=args.cached_only,
+                         design_heap_seeds=args.design_heap_seeds)
             print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
-    except (config.TableError, DegenerateRun, LiggghtsError) as err:
+    except (config.TableError, DegenerateRun, LiggghtsError, MissingRuns) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     return 0

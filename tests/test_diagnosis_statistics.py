@@ -194,10 +194,35 @@ def test_surrogate_recovers_a_known_quadratic_within_its_intervals():
     grid = np.linspace(0, 2, 9)
     low, high = s.interval(grid)
     assert ((low < _quadratic(grid)) & (_quadratic(grid) < high)).all()
-    assert s.dof == 18 and s.pooled_sd == pytest.approx(0.3, rel=0.4)
-    # the pooled sd is that of the per-seed values about their point means
-    assert s.pooled_sd**2 == pytest.approx(np.mean([np.var(v, ddof=1) for v in samples]), rel=1e-12)
+    assert s.dof == 24 - 3 and s.pooled_sd == pytest.approx(0.3, rel=0.4)
+    # the pooled variance is the residual mean square of an ordinary fit to all 24 values
+    xs, ys = np.repeat(x, 4), np.concatenate(samples)
+    rss = np.sum((ys - np.polyval(np.polyfit(xs, ys, 2), xs)) ** 2)
+    assert s.pooled_sd**2 == pytest.approx(rss / (24 - 3), rel=1e-9)
     assert s.lack_of_fit_p > 0.01
+
+
+def _replicated_baseline(rng, x, seeds_at_zero=3, sd=0.3):
+    """Values of a design of single heaps with its first point (the baseline) replicated."""
+    return [_quadratic(xi) + rng.normal(0, sd, seeds_at_zero if j == 0 else 1) for j, xi in enumerate(x)]
+
+
+def test_a_design_of_single_seeds_beside_a_replicated_baseline_covers_95_percent():
+    """The cheap design (decks/scales/*.yaml design_heap_seeds: 1): five single values and three at
+    the baseline, 8 values, 5 residual degrees of freedom, still nominal coverage of the mean."""
+    rng = np.random.default_rng(15)
+    x = np.linspace(0.0, 2.0, 5)
+    at = np.array([0.0, 0.7, 1.3, 2.0])
+    draws = 400
+    covered = np.zeros(len(at))
+    for _ in range(draws):
+        s = dg.fit_surrogate(x, _replicated_baseline(rng, x))
+        assert s.dof == 7 - 3 and list(s.point_n) == [3, 1, 1, 1, 1]
+        low, high = s.interval(at)
+        covered += (low < _quadratic(at)) & (_quadratic(at) < high)
+    lo, hi = sps.binom.interval(0.999, draws, 0.95)
+    print(f"\nsingle-seed design, 95 % interval coverage over {draws} draws at x = {at}: {covered / draws}")
+    assert ((lo <= covered) & (covered <= hi)).all()
 
 
 def test_surrogate_prediction_interval_coverage_is_95_percent():
@@ -219,13 +244,21 @@ def test_surrogate_refusals_and_lack_of_fit():
     x = np.linspace(0.0, 1.0, 3)
     with pytest.raises(ValueError, match="3 coefficients and needs at least 4 design points"):
         dg.fit_surrogate(x, [[1.0, 1.1]] * 3)
-    with pytest.raises(ValueError, match="at least 2 are needed"):
-        dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0, 1.1], [1.0], [1.0, 1.2], [1.0, 0.9]])
+    with pytest.raises(ValueError, match="no design point has two or more seeds"):
+        dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0], [1.1], [1.2], [0.9]])
+    with pytest.raises(ValueError, match="no simulated value"):
+        dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0, 1.1], [], [1.2], [0.9]])
+    with pytest.raises(ValueError, match="no seed-to-seed spread"):
+        dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0, 1.0], [1.0], [1.0], [1.0]])
+    # single seeds beside one replicated point are a design
+    assert dg.fit_surrogate(np.linspace(0, 1, 4), [[1.0, 1.1], [1.0], [1.2], [0.9]]).dof == 2
     # a cubic response through a quadratic surrogate with little noise: the lack of fit is found
     rng = np.random.default_rng(13)
     x = np.linspace(-1.0, 1.0, 7)
     s = dg.fit_surrogate(x, [4 * xi**3 + rng.normal(0, 0.05, 4) for xi in x])
     assert s.lack_of_fit_p < 1e-6
+    # and the polynomial's miss widens its own noise: the residual sd is above the seeds' 0.05
+    assert s.pooled_sd > 3 * 0.05
 
 
 def test_log_surrogate_follows_a_response_linear_in_log_x():

@@ -26,10 +26,11 @@ equivalence:
   powered_seeds: 24    # seeds 6-23: 18 new pairs (power.csv: the mixture's laboratory angle 0.88 at 18; sand's slicing angle 0.64)
 diagnosis:
   particles: 6000      # per heap, as the studies (the smallest count with a slope)
-  seeds: 3             # per design point and for the baseline
+  seeds: 3             # of the baseline at every measured condition, and of a drop design point
+  design_heap_seeds: 2   # heaps per spaced design point beside the replicated baseline: 1 moves the results (README, the design's cost)
   ranks: 1             # two simulations side by side on 2 cores
   design_points: 4     # spaced over each candidate's range, plus the baseline (a quadratic needs 4 points)
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)
   heap_proposals: false  # proposed heaps (rubber fractions) cost a design each: drops only by default
-  in_default_target: true   # the paper's data against every candidate: about 5.5 hours on 2 cores (projected)
+  in_default_target: true   # the paper's data against every candidate: 92 heaps, about 4 hours on 2 cores (projected; `plan` counts them)
   size_check_particles: 12000   # the paper's heap size: a discrepancy gone there is finite size, not physics

@@ -26,7 +26,8 @@ equivalence:
   powered_seeds: 24    # seeds 6-23, as the default scale; rerun power.csv at this scale to check it
 diagnosis:
   particles: 12000     # the paper's heap size
-  seeds: 3             # per design point and for the baseline
+  seeds: 3             # of the baseline at every measured condition, and of a drop design point
+  design_heap_seeds: 2   # heaps per spaced design point beside the replicated baseline: 1 moves the results (README, the design's cost)
   ranks: 2             # MPI ranks per heap
   design_points: 4     # spaced over each candidate's range, plus the baseline
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)

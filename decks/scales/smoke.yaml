@@ -26,7 +26,8 @@ equivalence:
   powered_seeds: 5     # seeds 3-4, two new pairs: a plumbing check at this scale
 diagnosis:
   particles: 1500      # heaps this small have no slope: the smoke diagnosis is for drop-test datasets
-  seeds: 3             # per design point and for the baseline
+  seeds: 3             # of the baseline at every measured condition, and of a drop design point
+  design_heap_seeds: 3   # heaps per spaced design point: every seed, as the published smoke power tables (README, the design's cost)
   ranks: 1             # two simulations side by side on 2 cores
   design_points: 4     # spaced over each candidate's range, plus the baseline
   replicates: 3        # simulations per synthetic measured value (the paper's 3 repetitions)

@@ -59,10 +59,11 @@ properties:
   diagnosis:
     type: object
     additionalProperties: false
-    required: [particles, seeds, ranks, design_points, replicates, heap_proposals, in_default_target]
+    required: [particles, seeds, design_heap_seeds, ranks, design_points, replicates, heap_proposals, in_default_target]
     properties:
       particles: {type: integer, minimum: 10, description: per heap of the diagnosis (its baseline, design and synthetic data)}
-      seeds: {type: integer, minimum: 2, description: seeds per design point and of the baseline (a spread needs two)}
+      seeds: {type: integer, minimum: 2, description: seeds of the baseline, at every measured condition (a spread needs two); a drop design point runs them all}
+      design_heap_seeds: {type: integer, minimum: 1, description: "heaps per spaced design point (seeds 0 to n - 1, at most seeds): the surrogate pools the seed noise of the replicated baseline with its lack of fit, so 1 is a design"}
       ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks per heap}
       design_points: {type: integer, minimum: 4, description: "points spaced over each candidate's range, the baseline added unless it is one of them (a quadratic surrogate and its lack-of-fit test need 4)"}
       replicates: {type: integer, minimum: 2, description: simulations averaged into one synthetic measured value (the laboratory's repetitions)}

@@ -1,0 +1,97 @@
+"""What a diagnosis costs, counted without running anything: `plan` lists the distinct runs of every
+stage (the baseline, the size check, each candidate's design), deduplicated by deck as `diagnose`
+deduplicates them; `--cached-only` recomputes from the run cache and refuses when a run is missing."""
+
+import json
+
+import pytest
+
+from post import config, diagnosis_study
+from post.diagnosis_study import Campaign, Job, MissingRuns
+
+E = {"sand": 0.7, "rubber": 0.4}   # any calibrated restitution: it changes the decks, not their count
+
+
+def _heaps(rows, stage, particles=None):
+    return sum(1 for r in rows if r["stage"] == stage and r["kind"] == "heap"
+               and (particles is None or r["particles"] == particles))
+
+
+@pytest.mark.parametrize("heap_seeds", [1, 3])
+def test_the_plan_counts_each_stage_of_the_papers_data(root, tmp_path, heap_seeds, monkeypatch):
+    tables = config.load_tables(root, "default")
+    dscale = tables["scale"]["diagnosis"]
+    real_load = config.load_tables
+
+    def with_heap_seeds(r, scale):
+        t = real_load(r, scale)
+        t["scale"]["diagnosis"]["design_heap_seeds"] = heap_seeds
+        return t
+
+    monkeypatch.setattr(config, "load_tables", with_heap_seeds)
+    p = diagnosis_study.plan(root, "default", root / "decks" / "measured" / "paper.yaml", E, tmp_path / "runs",
+                             ["size_ratio", "cohesion"])
+    rows = p["runs"]
+    seeds = dscale["seeds"]
+    # the paper's data: a sand heap and the 50/50 mixture, each with the baseline's seeds
+    assert _heaps(rows, "baseline") == 2 * seeds
+    assert _heaps(rows, "size check", dscale["size_check_particles"]) == 2 * seeds
+    # rubber size leaves the sand heap's deck unchanged (no rubber in it): the mixture alone, at the
+    # spaced points (the baseline 1.0 is not one of them: its heaps are the baseline's)
+    assert _heaps(rows, "size_ratio") == dscale["design_points"] * heap_seeds
+    # cohesion's baseline 0 is the range's end, one of the spaced points: the rest, on both heaps
+    assert _heaps(rows, "cohesion") == (dscale["design_points"] - 1) * 2 * heap_seeds
+    assert not any(r["cached"] for r in rows)
+    assert len({(r["stage"], r["kind"]) for r in rows}) >= 4
+
+
+def test_the_plan_refuses_an_unknown_candidate(root, tmp_path):
+    with pytest.raises(config.TableError, match="not in .*extensions.yaml"):
+        diagnosis_study.plan(root, "default", root / "decks" / "measured" / "paper.yaml", E, tmp_path, ["moisture"])
+
+
+def _job(tmp_path, name, key):
+    return Job("drop", key, str(tmp_path / name), {})
+
+
+def test_a_cached_only_campaign_reads_the_cache_and_refuses_a_missing_run(tmp_path):
+    cached = _job(tmp_path, "a", "k1")
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "observables.json").write_text(json.dumps({"key": "k1", "observables": {"rebound_height": 0.1}}))
+    assert Campaign(cached_only=True).run([cached], "one drop") == [{"rebound_height": 0.1}]
+    # a finished run of another deck in the same directory is not this job's
+    stale = _job(tmp_path, "a", "k2")
+    missing = _job(tmp_path, "b", "k3")
+    with pytest.raises(MissingRuns, match="2 of 3 runs are not in the cache"):
+        Campaign(cached_only=True).run([cached, stale, missing], "three drops")
+    assert not (tmp_path / "b").exists()
+
+
+def _rows(n, covered, named="cohesion", null=4):
+    import pandas as pd
+
+    planted = [{"set": "s", "dataset": f"p{i}", "candidate": "cohesion", "named_cause": named if i % 2 else None,
+                "right": bool(i % 2), "wrong": False, "in_interval": i < covered} for i in range(n)]
+    nulls = [{"set": "s", "dataset": f"n{i}", "candidate": "none", "named_cause": None, "right": None,
+              "wrong": False, "in_interval": None} for i in range(null)]
+    return pd.DataFrame(planted + nulls)
+
+
+def test_designs_on_the_same_datasets_are_compared_paired():
+    ref = _rows(40, covered=36)
+    same = diagnosis_study.compare_designs({"3": ref, "2": ref.copy()}, "3", margin=0.10)
+    assert set(same["verdict"]) == {"equivalent"} and (same["same_verdict"] == 1.0).all()
+    # a design that loses the truth's interval in 12 of 40 datasets is not equivalent at 0.10
+    worse = diagnosis_study.compare_designs({"3": ref, "1": _rows(40, covered=24)}, "3", margin=0.10)
+    cov = worse.set_index("share").loc["interval_coverage"]
+    assert cov["down"] == 12 and cov["up"] == 0 and cov["difference"] == pytest.approx(-0.3)
+    assert cov["verdict"] == "different"
+    # a named cause that changes is a changed verdict, though every share is the same
+    renamed = _rows(40, covered=36, named="size_ratio")
+    moved = diagnosis_study.compare_designs({"3": ref, "x": renamed}, "3", margin=0.10)
+    assert moved.set_index("share").loc["right_cause", "same_verdict"] == pytest.approx(0.5)
+
+
+def test_designs_over_different_datasets_are_refused():
+    with pytest.raises(ValueError, match="not over the same datasets"):
+        diagnosis_study.compare_designs({"3": _rows(40, 36), "2": _rows(39, 36)}, "3", margin=0.10)
