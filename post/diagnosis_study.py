@@ -444,6 +444,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     dscale = tables["scale"]["diagnosis"]
     seeds = list(range(dscale["seeds"]))
+    n_heap_seeds = dscale["design_heap_seeds"] if design_heap_seeds is None else int(design_heap_seeds)
+    if not 1 <= n_heap_seeds <= len(seeds):
+        raise config.TableError(f"design_heap_seeds {n_heap_seeds}: must be 1 to diagnosis.seeds ({len(seeds)})")
+    heap_seeds = seeds[:n_heap_seeds]
     campaign = Campaign(workers, cached_only)
     ms = data.measurements
     settings_of = [setting_of(m.study, m.conditions) for m in ms]
@@ -492,10 +496,6 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate = [], {}
-    n_heap_seeds = dscale["design_heap_seeds"] if design_heap_seeds is None else int(design_heap_seeds)
-    if not 1 <= n_heap_seeds <= len(seeds):
-        raise config.TableError(f"design_heap_seeds {n_heap_seeds}: must be 1 to diagnosis.seeds ({len(seeds)})")
-    heap_seeds = seeds[:n_heap_seeds]
     for name, ext in exts.items():
         design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
         point_samples = [_point_samples(campaign, extensions.apply(tables, ext, x), e,
@@ -861,6 +861,40 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
     plt.close(fig)
 
 
+def plot_design_comparison(runs_by_design: dict, path: Path) -> None:
+    """Each planted dataset's 95 % interval of its planted candidate under each design, side by side,
+    against the planted value (one panel per candidate; datasets sorted by the planted value); a
+    filled marker where the design named the planted cause."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(runs_by_design)
+    first = runs_by_design[labels[0]]
+    names = [c for c in dict.fromkeys(first["candidate"]) if c != "none"]
+    fig, axes = plt.subplots(len(names), 1, figsize=(10, 2.6 * len(names)), squeeze=False)
+    width = 0.8 / len(labels)
+    for ax, name in zip(axes[:, 0], names):
+        order = first[first["candidate"] == name].sort_values(["value", "set", "dataset"])[["set", "dataset", "value"]]
+        for j, label in enumerate(labels):
+            runs = runs_by_design[label].set_index(["set", "dataset"])
+            rows = runs.loc[list(zip(order["set"], order["dataset"]))]
+            x = np.arange(len(order)) + (j - (len(labels) - 1) / 2) * width
+            color = f"C{j}"
+            ax.vlines(x, rows["ci_low"], rows["ci_high"], color=color, lw=2, label=f"{label}")
+            named = rows["right"].astype(bool).to_numpy()
+            ax.plot(x[named], rows["fitted"].to_numpy()[named], "o", color=color, ms=4)
+            ax.plot(x[~named], rows["fitted"].to_numpy()[~named], "o", mfc="white", color=color, ms=4)
+        ax.plot(np.arange(len(order)), order["value"], "k_", ms=12, mew=2, label="planted value")
+        ax.set_xticks([])
+        ax.set_ylabel(name)
+        ax.set_xlabel("planted datasets (sorted by planted value); filled: the planted cause named")
+    axes[0, 0].legend(fontsize=7, ncol=len(labels) + 1, loc="upper left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 # --------------------------------------------------------------------------- report and figures
 
 
@@ -1128,7 +1162,7 @@ def main(argv: list[str] | None = None) -> int:
                      help="a design's label and the power runs' output directories (repeat per design)")
     cmp.add_argument("--reference", required=True, help="the label compared against")
     cmp.add_argument("--margin", type=float, default=0.10, help="equivalence margin of a share")
-    cmp.add_argument("--out", required=True, help="CSV to write")
+    cmp.add_argument("--out", required=True, help="CSV to write (and beside it a figure, .png)")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
     table.add_argument("--root", default=".")
@@ -1158,6 +1192,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"error: {err}", file=sys.stderr)
             return 2
         write_csv(table, Path(args.out))
+        plot_design_comparison(by_design, Path(args.out).with_suffix(".png"))
         print(table.to_string(index=False))
         return 0
     if args.command == "power-table":

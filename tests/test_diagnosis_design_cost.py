@@ -71,7 +71,8 @@ def _rows(n, covered, named="cohesion", null=4):
     import pandas as pd
 
     planted = [{"set": "s", "dataset": f"p{i}", "candidate": "cohesion", "named_cause": named if i % 2 else None,
-                "right": bool(i % 2), "wrong": False, "in_interval": i < covered} for i in range(n)]
+                "right": bool(i % 2), "wrong": False, "in_interval": i < covered, "value": 500.0,
+                "fitted": 500.0 + 10 * i, "ci_low": 300.0, "ci_high": 700.0 + 10 * i} for i in range(n)]
     nulls = [{"set": "s", "dataset": f"n{i}", "candidate": "none", "named_cause": None, "right": None,
               "wrong": False, "in_interval": None} for i in range(null)]
     return pd.DataFrame(planted + nulls)
@@ -95,3 +96,20 @@ def test_designs_on_the_same_datasets_are_compared_paired():
 def test_designs_over_different_datasets_are_refused():
     with pytest.raises(ValueError, match="not over the same datasets"):
         diagnosis_study.compare_designs({"3": _rows(40, 36), "2": _rows(39, 36)}, "3", margin=0.10)
+
+
+def test_the_comparison_figure_is_drawn(tmp_path):
+    ref = _rows(6, covered=5)
+    path = tmp_path / "compare.png"
+    diagnosis_study.plot_design_comparison({"3": ref, "2": _rows(6, covered=3)}, path)
+    assert path.stat().st_size > 10_000
+
+
+def test_a_design_heap_seed_count_beyond_the_seeds_is_refused_before_any_run(root, tmp_path):
+    mapping = config.load_tables(root, "smoke")["repose"]["heap"]["restitution_mapping"]
+    csv = tmp_path / "calibrated.csv"
+    csv.write_text("material,mapping,e_input\n" + "".join(f"{m},{mapping},{e}\n" for m, e in E.items()))
+    with pytest.raises(config.TableError, match="design_heap_seeds 4: must be 1 to diagnosis.seeds"):
+        diagnosis_study.diagnose(root, "smoke", root / "decks" / "measured" / "paper.yaml", [str(csv)],
+                                 tmp_path / "runs", tmp_path / "out", design_heap_seeds=4)
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "out").exists()

@@ -63,6 +63,8 @@ BAD_TABLES = {
                                     ["decks/equivalence.yaml", "margins.angle_slicing_deg", "-1.0"]),
     "sweep seeds above the paired seeds": ("decks/scales/default.yaml", "sweep_seeds: 3", "sweep_seeds: 9",
                                            ["decks/scales/default.yaml", "equivalence.sweep_seeds", "9"]),
+    "design heap seeds above the baseline's": ("decks/scales/default.yaml", "design_heap_seeds: 2", "design_heap_seeds: 5",
+                                               ["decks/scales/default.yaml", "diagnosis.design_heap_seeds", "5"]),
     "unknown heap neighbour bins": ("decks/repose.yaml", "neighbor_bins: cutoff", "neighbor_bins: cuttoff",
                                     ["decks/repose.yaml", "heap.neighbor_bins", "cuttoff"]),
     "measured angle without its operator": ("decks/measured/repose.yaml", "uncertainty: 1.0, operator: lab, ",
