@@ -973,7 +973,8 @@ def report(d: dict) -> str:
     elif nm:
         lines += ["", f"Next measurement: none ({nm['reason']})."]
     lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap, "
-                  f"{len(d['seeds'])} seeds, {d['design_points']} design points per candidate).", ""]
+                  f"{len(d['seeds'])} seeds at the baseline, {d['design_points']} design points per candidate, "
+                  f"{d['design_heap_seeds']} heap seed(s) per spaced point).", ""]
     return "\n".join(lines)
 
 
