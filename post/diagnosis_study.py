@@ -327,6 +327,12 @@ def _samples(campaign: Campaign, tables: dict, e: dict, settings: list[Setting],
     return {s: out[i * n:(i + 1) * n] for i, s in enumerate(settings)}
 
 
+def _at_particles(tables: dict, particles: int) -> dict:
+    """``tables`` with the diagnosis's heaps at ``particles`` (the size check's heaps)."""
+    dscale = tables["scale"]["diagnosis"]
+    return {**tables, "scale": {**tables["scale"], "diagnosis": {**dscale, "particles": particles}}}
+
+
 def point_groups(design: diagnosis.Design, x: float, settings: list[Setting], seeds: list[int],
                  heap_seeds: list[int]) -> list[tuple[list[Setting], list[int]]]:
     """The (settings, seeds) a design point runs: the baseline every seed (its seed noise is the
@@ -473,7 +479,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     heap_settings = [s for s in settings if s.kind == "heap"]
     n_large = dscale.get("size_check_particles")
     if n_large and heap_settings:
-        large_tables = {**tables, "scale": {**tables["scale"], "diagnosis": {**dscale, "particles": n_large}}}
+        large_tables = _at_particles(tables, n_large)
         large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
         samples_large = [values(large, s, m.observable) if s.kind == "heap" else values(base_samples, s, m.observable)
                          for s, m in zip(settings_of, ms)]
@@ -657,7 +663,7 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     stages = [("baseline", tables, [(settings + proposals, seeds)])]
     heaps = [s for s in settings if s.kind == "heap"]
     if dscale.get("size_check_particles") and heaps:
-        large = {**tables, "scale": {**tables["scale"], "diagnosis": {**dscale, "particles": dscale["size_check_particles"]}}}
+        large = _at_particles(tables, dscale["size_check_particles"])
         stages.append(("size check", large, [(heaps, seeds)]))
     for name, ext in exts.items():
         design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
