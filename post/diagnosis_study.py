@@ -189,10 +189,14 @@ def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, run
     factor = features.get("particle_restitution_factor", 1.0)
     for m in composition:
         _checked_restitution(e[m] * factor, f"{setting.label}, particle-particle")
+    # the scale's particle count is of the studies' size set; a candidate that changes the sizes
+    # keeps either that heap's solid volume (the laboratory's one funnel load) or its count
+    amount = {"solid_volume": tables.get("studies_particle_diameters", rep["heap"]["particle_diameters"]),
+              "particle_count": None}[scale["heap_amount"]]
     context = heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], e, scale["particles"], seed,
                                 ranks=scale["ranks"],
                                 diameter_scale={RUBBER: features.get("rubber_diameter_scale", 1.0)},
-                                particle_restitution_factor=factor)
+                                particle_restitution_factor=factor, solid_volume_of=amount)
     key = _key("heap", {"context": context, "funnel": rep["funnel"]}, ("heap.in.j2", "_contact.j2"))
     payload = {"context": context, "funnel": rep["funnel"], "min_insert_fraction": rep["heap"]["min_insert_fraction"],
                "sand": sand, "composition": composition, "cut_fraction": tables["segregation"]["cut_fraction"],

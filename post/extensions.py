@@ -259,6 +259,8 @@ def apply(tables: dict, ext: Extension, value: float) -> dict:
     decks are the originals' (a contact switch is only made away from the baseline)."""
     out = copy.deepcopy(tables)
     out["model_features"] = {**baseline_features(), **tables.get("model_features", {})}
+    # the studies' size set, which defines a heap's amount of material (scale diagnosis.heap_amount)
+    out.setdefault("studies_particle_diameters", list(tables["repose"]["heap"]["particle_diameters"]))
     value = float(value)
     change = ext.change
     if "model" in change:

@@ -73,16 +73,45 @@ def size_templates(composition: Mapping[str, float], diameters: Sequence[float] 
     return out
 
 
+def mean_particle_volume(composition: Mapping[str, float], sets: Mapping[str, Sequence[float]]) -> float:
+    """Number-weighted mean particle volume (m3) of a heap drawn as `size_templates` draws it.
+
+    ``composition``: material -> volume fraction (materials at 0 are ignored); ``sets``: material ->
+    its size set (diameters, m; equal numbers per size). A material's number share is its volume
+    fraction over its mean particle volume, so the mean volume is the volume-fraction-weighted
+    harmonic mean of the materials' mean volumes.
+    """
+    fractions = {m: float(f) for m, f in composition.items() if f > 0}
+    if not fractions:
+        raise ValueError("a composition needs a material with a positive volume fraction")
+    mean_volume = {m: math.pi / 6.0 * sum(d**3 for d in sets[m]) / len(sets[m]) for m in fractions}
+    return sum(fractions.values()) / sum(f / mean_volume[m] for m, f in fractions.items())
+
+
+def particles_for_solid_volume(n_reference: int, composition: Mapping[str, float],
+                               reference_sets: Mapping[str, Sequence[float]],
+                               sets: Mapping[str, Sequence[float]]) -> int:
+    """Particles of size sets ``sets`` holding the solid volume of ``n_reference`` particles of
+    ``reference_sets``, at one ``composition`` (by volume): the same amount of material when a
+    size changes, as a laboratory pours one funnel load whatever its grains' size. Equal sets give
+    ``n_reference`` exactly."""
+    ratio = mean_particle_volume(composition, reference_sets) / mean_particle_volume(composition, sets)
+    return max(1, int(round(n_reference * ratio)))
+
+
 def heap_context(
     case: Mapping, heap: Mapping, geometry: Mapping, mats_table: Mapping, restitution: Mapping[str, float],
     n_particles: int, seed: int, ranks: int = 1, funnel_stl: str = "funnel.stl",
     diameter_scale: Mapping[str, float] | None = None, particle_restitution_factor: float = 1.0,
+    solid_volume_of: Sequence[float] | None = None,
 ) -> dict:
     """Template context of ``templates/heap.in.j2``.
 
     ``diameter_scale`` (material -> factor on the heap's size set) and ``particle_restitution_factor``
     are model extensions of the measured-data diagnosis (post/extensions.py); by default the
-    studies' model.
+    studies' model. ``solid_volume_of`` (a size set, m): ``n_particles`` counts particles of that
+    set, and the heap gets as many of its own sizes as hold the same solid volume
+    (`particles_for_solid_volume`); None: ``n_particles`` is the count.
     ``case``: a case of ``decks/repose.yaml`` (composition by volume, optional per-material
     ``rolling_friction``/``sliding_friction``/``density``/``youngs_modulus`` overrides);
     ``heap``: its ``heap`` block; ``geometry``: its ``funnel`` block; ``mats_table``:
@@ -104,6 +133,9 @@ def heap_context(
     scale = diameter_scale or {}
     sets = {m: [d * scale[m] for d in diameters] if scale.get(m, 1.0) != 1.0 else list(diameters)
             for m in particle_types}
+    if solid_volume_of is not None:
+        n_particles = particles_for_solid_volume(n_particles, composition,
+                                                 {m: list(solid_volume_of) for m in particle_types}, sets)
     # the mean radius converts a wall stiffness read as a PFC contact stiffness (N/m) into a modulus
     props = materials.contact_properties(types, mats, mats_table["pair_rules"], mats_table["pairs"],
                                          restitution={m: restitution[m] for m in particle_types},

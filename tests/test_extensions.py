@@ -191,3 +191,58 @@ def test_a_bad_scale_range_is_rejected_naming_the_scale_and_candidate(tables, ra
         extensions.load_extensions(bad, ROOT)
     for word in ["decks/scales/smoke.yaml", "diagnosis.ranges", *words]:
         assert word in str(err.value), word
+
+
+def _solid_volume(context) -> float:
+    """m3 of solid in a heap context: its count times the templates' number-weighted mean volume."""
+    import math
+
+    mean = sum(t["weight"] * 4.0 / 3.0 * math.pi * t["radius"] ** 3 for t in context["templates"])
+    return context["n_particles"] * mean / sum(t["weight"] for t in context["templates"])
+
+
+def test_mean_particle_volume_is_the_volume_fraction_harmonic_mean():
+    sizes = [1.0e-3, 2.0e-3]
+    v_small = 3.14159265358979 / 6.0 * (1.0e-9 + 8.0e-9) / 2.0
+    assert heap.mean_particle_volume({"sand": 1.0}, {"sand": sizes}) == pytest.approx(v_small)
+    doubled = [2.0 * d for d in sizes]
+    # half the volume in particles 8 times larger: 8 of every 9 particles are the small ones
+    got = heap.mean_particle_volume({"sand": 0.5, "rubber": 0.5, "glass": 0.0},
+                                    {"sand": sizes, "rubber": doubled})
+    assert got == pytest.approx(1.0 / (0.5 / v_small + 0.5 / (8.0 * v_small)))
+    with pytest.raises(ValueError, match="positive volume fraction"):
+        heap.mean_particle_volume({"sand": 0.0}, {"sand": sizes})
+
+
+@pytest.mark.parametrize("composition", [{"sand": 0.5, "rubber": 0.5}, {"rubber": 1.0}, {"sand": 0.25, "rubber": 0.75}])
+def test_a_size_change_keeps_the_heaps_solid_volume_not_its_count(tables, exts, composition):
+    """The laboratory pours one funnel load: larger rubber means fewer particles, not a larger heap."""
+    base = _context(tables, composition)
+    sizes = tables["repose"]["heap"]["particle_diameters"]
+    for name, value in (("size_ratio", 1.6), ("size_ratio", 0.6), ("polydispersity", 2.4), ("polydispersity", 1.1)):
+        t = extensions.apply(tables, exts[name], value)
+        kw = {"diameter_scale": {"rubber": t["model_features"]["rubber_diameter_scale"]}}
+        kept = _context(t, composition, solid_volume_of=t["studies_particle_diameters"], **kw)
+        counted = _context(t, composition, **kw)
+        assert t["studies_particle_diameters"] == sizes
+        assert counted["n_particles"] == base["n_particles"] == 500
+        one_particle = 4.0 / 3.0 * 3.14159265 * (max(r["radius"] for r in kept["templates"])) ** 3
+        assert abs(_solid_volume(kept) - _solid_volume(base)) <= one_particle, (name, value)
+        if name == "size_ratio" and value > 1:
+            assert kept["n_particles"] < 500 and _solid_volume(counted) > 1.3 * _solid_volume(base)
+    # the studies' own sizes: the count is the scale's, exactly
+    assert _context(tables, composition, solid_volume_of=sizes)["n_particles"] == 500
+
+
+def test_the_scale_chooses_what_a_diagnosis_heap_keeps(tables, exts, tmp_path):
+    mix = Setting("heap", rubber_fraction=0.5)
+    larger = extensions.apply(tables, exts["size_ratio"], 1.4)
+    n = tables["scale"]["diagnosis"]["particles"]
+    assert tables["scale"]["diagnosis"]["heap_amount"] == "solid_volume"
+    assert prepare(larger, E, mix, 1, tmp_path).payload["context"]["n_particles"] < n
+    counted = {**larger, "scale": {**larger["scale"], "diagnosis": {**larger["scale"]["diagnosis"],
+                                                                    "heap_amount": "particle_count"}}}
+    assert prepare(counted, E, mix, 1, tmp_path).payload["context"]["n_particles"] == n
+    # a candidate that keeps the sizes keeps the count under either rule
+    assert prepare(extensions.apply(tables, exts["pp_restitution"], 0.5), E, mix, 1, tmp_path) \
+        .payload["context"]["n_particles"] == n

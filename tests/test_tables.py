@@ -65,6 +65,8 @@ BAD_TABLES = {
                                            ["decks/scales/default.yaml", "equivalence.sweep_seeds", "9"]),
     "design heap seeds above the baseline's": ("decks/scales/default.yaml", "design_heap_seeds: 2", "design_heap_seeds: 5",
                                                ["decks/scales/default.yaml", "diagnosis.design_heap_seeds", "5"]),
+    "unknown heap amount rule": ("decks/scales/default.yaml", "heap_amount: solid_volume", "heap_amount: solid_volumes",
+                                 ["decks/scales/default.yaml", "diagnosis.heap_amount", "solid_volumes"]),
     "unknown heap neighbour bins": ("decks/repose.yaml", "neighbor_bins: cutoff", "neighbor_bins: cuttoff",
                                     ["decks/repose.yaml", "heap.neighbor_bins", "cuttoff"]),
     "measured angle without its operator": ("decks/measured/repose.yaml", "uncertainty: 1.0, operator: lab, ",

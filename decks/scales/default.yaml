@@ -26,6 +26,7 @@ equivalence:
   powered_seeds: 24    # seeds 6-23: 18 new pairs (power.csv: the mixture's laboratory angle 0.88 at 18; sand's slicing angle 0.64)
 diagnosis:
   particles: 6000      # per heap, as the studies (the smallest count with a slope)
+  heap_amount: solid_volume   # a candidate that changes the sizes keeps the heap's solid volume (one funnel load), not its count
   seeds: 3             # of the baseline at every measured condition, and of a drop design point
   design_heap_seeds: 2   # heaps per spaced design point beside the replicated baseline: 1 moves the results (README, the design's cost)
   ranks: 1             # two simulations side by side on 2 cores

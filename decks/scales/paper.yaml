@@ -26,6 +26,7 @@ equivalence:
   powered_seeds: 24    # seeds 6-23, as the default scale; rerun power.csv at this scale to check it
 diagnosis:
   particles: 12000     # the paper's heap size
+  heap_amount: solid_volume   # a candidate that changes the sizes keeps the heap's solid volume (one funnel load), not its count
   seeds: 3             # of the baseline at every measured condition, and of a drop design point
   design_heap_seeds: 2   # heaps per spaced design point beside the replicated baseline: 1 moves the results (README, the design's cost)
   ranks: 2             # MPI ranks per heap

@@ -26,6 +26,7 @@ equivalence:
   powered_seeds: 5     # seeds 3-4, two new pairs: a plumbing check at this scale
 diagnosis:
   particles: 1500      # heaps this small have no slope: the smoke diagnosis is for drop-test datasets
+  heap_amount: solid_volume   # a candidate that changes the sizes keeps the heap's solid volume (one funnel load), not its count
   seeds: 3             # of the baseline at every measured condition, and of a drop design point
   design_heap_seeds: 3   # heaps per spaced design point: every seed, as the published smoke power tables (README, the design's cost)
   ranks: 1             # two simulations side by side on 2 cores

@@ -59,9 +59,10 @@ properties:
   diagnosis:
     type: object
     additionalProperties: false
-    required: [particles, seeds, design_heap_seeds, ranks, design_points, replicates, heap_proposals, in_default_target]
+    required: [particles, heap_amount, seeds, design_heap_seeds, ranks, design_points, replicates, heap_proposals, in_default_target]
     properties:
-      particles: {type: integer, minimum: 10, description: per heap of the diagnosis (its baseline, design and synthetic data)}
+      particles: {type: integer, minimum: 10, description: per heap of the diagnosis (its baseline, design and synthetic data), counted in the studies' size set}
+      heap_amount: {enum: [solid_volume, particle_count], description: "what a heap keeps when a candidate changes the particle sizes (size_ratio, polydispersity): the solid volume of `particles` particles of the studies' size set (one funnel load, as the laboratory pours) or the particle count"}
       seeds: {type: integer, minimum: 2, description: seeds of the baseline, at every measured condition (a spread needs two); a drop design point runs them all}
       design_heap_seeds: {type: integer, minimum: 1, description: "heaps per spaced design point (seeds 0 to n - 1, at most seeds): the surrogate pools the seed noise of the replicated baseline with its lack of fit, so 1 is a design"}
       ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks per heap}
