@@ -629,7 +629,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         "n_dem_runs": campaign.new_runs,
         "n_runs_used": len(campaign.results),
         "seeds": seeds, "design_points": dscale["design_points"], "design_heap_seeds": len(heap_seeds),
-        "particles": dscale["particles"],
+        "particles": dscale["particles"], "heap_amount": dscale["heap_amount"],
         "thresholds": {k: getattr(thresholds, k) for k in thresholds.__dataclass_fields__},
     }
     outdir.mkdir(parents=True, exist_ok=True)
@@ -982,7 +982,10 @@ def report(d: dict) -> str:
                       f"{nm['between'][1]} by {nm['separation_in_noise']:.2f} noise units."]
     elif nm:
         lines += ["", f"Next measurement: none ({nm['reason']})."]
-    lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap, "
+    amount = {"solid_volume": "; a candidate that changes the sizes keeps that heap's solid volume",
+              "particle_count": "; a candidate that changes the sizes keeps that count"}[d["heap_amount"]]
+    lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap "
+                  f"of the studies' sizes{amount}, "
                   f"{len(d['seeds'])} seeds at the baseline, {d['design_points']} design points per candidate, "
                   f"{d['design_heap_seeds']} heap seed(s) per spaced point).", ""]
     return "\n".join(lines)

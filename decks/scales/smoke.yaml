@@ -36,7 +36,8 @@ diagnosis:
   in_default_target: false   # a 1500-particle sand heap has no slope: no angle to diagnose
   size_check_particles: 3000   # the smoke heaps' size check (twice the particles)
   ranges:
-    # rubber 0.6 x the sand's size: 1500-particle mixtures of 50 % and 75 % rubber have no slope
+    # measured with the particle count kept (heap_amount: particle_count), not run again under the
+    # solid volume: rubber 0.6 x the sand's size: 1500-particle mixtures of 50 % and 75 % rubber have no slope
     # (2.2 mm high, under 3 diameters; at 1.0 they stand 17-21 degrees); at 1.6 the smoke funnel's
     # 15 mm outlet jams (1357 of 1500 particles left in it); 1.367 ran for all six heaps
     size_ratio: [0.9, 1.4]
