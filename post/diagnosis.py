@@ -110,6 +110,7 @@ __all__ = [
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
     "predictive", "Heldout", "heldout_rmse", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
+    "PairFit", "pair_predictions", "fit_pair",
 ]
 
 NO_DISCREPANCY = "no significant discrepancy"
@@ -816,3 +817,126 @@ def next_measurement(predictions: Mapping[str, tuple], possible_conditions: Sequ
                           mean_b=float(mb[i]), sd_a=float(sa[i]), sd_b=float(sb[i]), noise=float(e[i]))
                  for i in np.argsort(-sep, kind="stable")]
     return (a, b), proposals
+
+
+# --------------------------------------------------------------------------- 5. two candidates together
+
+
+@dataclass(frozen=True)
+class PairFit:
+    """Two candidates at once under the additive model (`fit_pair`).
+
+    ``names`` the two; ``best`` the grid point of least chi2; ``intervals`` each parameter's
+    ``confidence`` interval from its profile (chi2 minimised over the other parameter, within the
+    chi2_1 quantile of the minimum; ends interpolated); ``chi2_min`` with ``dof`` = measurements - 2
+    and ``p_value``; ``chi2_baseline`` the additive model at both baselines; ``log10_bayes`` the
+    Bayes factor of the pair against the baseline (uniform priors over both ranges, as `evidence`);
+    ``log10_marginal`` its marginal likelihood; ``prediction``, ``prediction_sd`` (N,) at ``best``;
+    ``heldout`` the leave-one-condition-out prediction (None with one condition).
+    """
+
+    names: tuple[str, str]
+    best: tuple[float, float]
+    intervals: tuple[tuple[float, float], tuple[float, float]]
+    chi2_min: float
+    dof: int
+    p_value: float
+    chi2_baseline: float
+    log10_bayes: float
+    log10_marginal: float
+    prediction: np.ndarray
+    prediction_sd: np.ndarray
+    heldout: Heldout | None
+
+
+def pair_predictions(surrogates_a: Sequence[Surrogate], design_a: Design, x_a,
+                     surrogates_b: Sequence[Surrogate], design_b: Design, x_b) -> tuple[np.ndarray, np.ndarray]:
+    """Means and variances (Ka, Kb, N) of the additive model at every (x_a, x_b).
+
+    The model: f(x_a, x_b) = f0 + [f_a(x_a) - f_a(a0)] + [f_b(x_b) - f_b(b0)], each candidate's
+    surrogate f taken as its effect from its own baseline (a0, b0) and f0 the mean of the two
+    surrogates at their baselines (both predict the baseline). The variance is the sum of the two
+    surrogates' prediction variances (their errors independent: separate designs). The hypothesis
+    is that the effects add: `tests/test_diagnosis_statistics.py` checks the arithmetic, and the
+    workflow's `pair --check` runs the DEM at the fitted pair to test it."""
+    ma, va = _grid_predictions(surrogates_a, np.atleast_1d(x_a))
+    mb, vb = _grid_predictions(surrogates_b, np.atleast_1d(x_b))
+    a0, _ = _grid_predictions(surrogates_a, [design_a.baseline])
+    b0, _ = _grid_predictions(surrogates_b, [design_b.baseline])
+    f0 = (a0[0] + b0[0]) / 2.0
+    mean = f0 + (ma - a0[0])[:, None, :] + (mb - b0[0])[None, :, :]
+    return mean, va[:, None, :] + vb[None, :, :]
+
+
+def _profile_interval(grid: np.ndarray, design: Design, profile: np.ndarray, level: float) -> tuple[float, float]:
+    s = design.to_scale(grid)
+    inside = np.flatnonzero(profile <= level)
+    first, last = int(inside[0]), int(inside[-1])
+    lo = s[0] if first == 0 else _crossing(s, profile, first, first - 1, level)
+    hi = s[-1] if last == len(s) - 1 else _crossing(s, profile, last, last + 1, level)
+    back = np.exp if design.log else float
+    return float(back(lo)), float(back(hi))
+
+
+def _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, mask, grid_points):
+    ga, gb = design_a.grid(grid_points), design_b.grid(grid_points)
+    mean, var = pair_predictions(surrogates_a, design_a, ga, surrogates_b, design_b, gb)
+    v = var[..., mask] + u[mask] ** 2
+    dev = ((mean[..., mask] - y[mask]) ** 2 / v).sum(axis=-1)
+    weights = _prior_weights(design_a, ga)[:, None] * _prior_weights(design_b, gb)[None, :]
+    return ga, gb, mean, var, dev, weights
+
+
+def fit_pair(names: tuple[str, str], surrogates_a: Sequence[Surrogate], design_a: Design,
+             surrogates_b: Sequence[Surrogate], design_b: Design, measured, measured_sd, labels, *,
+             confidence: float, grid_points: int = 201) -> PairFit:
+    """Both candidates fitted together under the additive model (`pair_predictions`).
+
+    ``surrogates_a``, ``surrogates_b``: each candidate's surrogates, one per measurement (N); the
+    measured values, uncertainties and condition ``labels`` (N,) as in `assess_candidate`. The fit,
+    the Bayes factor and the leave-one-condition-out prediction are those of one candidate on a
+    grid of ``grid_points`` per parameter. Refuses fewer than 3 measurements (two parameters leave
+    no degree of freedom).
+    """
+    y, u = _measured(measured, measured_sd)
+    n = len(y)
+    if len(surrogates_a) != n or len(surrogates_b) != n or len(labels) != n:
+        raise ValueError(f"{n} measurements, {len(surrogates_a)} and {len(surrogates_b)} surrogates, {len(labels)} labels")
+    if n < 3:
+        raise ValueError(f"two parameters fitted to {n} measurements leave no degree of freedom")
+    every = np.ones(n, dtype=bool)
+    ga, gb, mean, var, dev, weights = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, every, grid_points)
+    i, j = np.unravel_index(int(np.argmin(dev)), dev.shape)
+    level = float(dev[i, j]) + float(stats.chi2.ppf(confidence, 1))
+    intervals = (_profile_interval(ga, design_a, dev.min(axis=1), level),
+                 _profile_interval(gb, design_b, dev.min(axis=0), level))
+    m0, v0 = pair_predictions(surrogates_a, design_a, [design_a.baseline], surrogates_b, design_b, [design_b.baseline])
+    dev0 = float(((m0[0, 0] - y) ** 2 / (v0[0, 0] + u**2)).sum())
+    keep = weights > 0
+    ln10 = math.log(10.0)
+    log10_z = float(logsumexp(-dev[keep] / 2 + np.log(weights[keep]))) / ln10
+    dof = n - 2
+    chi2_min = float(dev[i, j])
+
+    held = None
+    distinct = sorted(set(labels))
+    if len(distinct) >= 2:
+        z0, z1 = np.empty(n), np.empty(n)
+        for label in distinct:
+            mask = held_in_by_condition(labels, [label])
+            _, _, mean_k, var_k, dev_k, w_k = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, mask,
+                                                        grid_points)
+            post = w_k * np.exp(-(dev_k - dev_k.min()) / 2)
+            post /= post.sum()
+            out = np.flatnonzero(~mask)
+            z0[out] = (m0[0, 0, out] - y[out]) / np.sqrt(u[out] ** 2 + v0[0, 0, out])
+            pm = np.tensordot(post, mean_k[..., out], axes=([0, 1], [0, 1]))
+            pv = np.tensordot(post, var_k[..., out], axes=([0, 1], [0, 1]))
+            z1[out] = (pm - y[out]) / np.sqrt(u[out] ** 2 + pv)
+        r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
+        held = Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
+                       gain=r0 / r1 if r1 > 0 else math.inf)
+    return PairFit(names=tuple(names), best=(float(ga[i]), float(gb[j])), intervals=intervals, chi2_min=chi2_min,
+                   dof=dof, p_value=float(stats.chi2.sf(chi2_min, dof)) if dof > 0 else math.nan,
+                   chi2_baseline=dev0, log10_bayes=log10_z + dev0 / 2 / ln10, log10_marginal=log10_z,
+                   prediction=mean[i, j].copy(), prediction_sd=np.sqrt(var[i, j]), heldout=held)

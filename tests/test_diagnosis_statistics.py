@@ -483,3 +483,65 @@ def test_a_size_artefact_needs_a_significant_shift_towards_the_measurement():
     # discrepant at both sizes, or at neither: no artefact
     assert not dg.size_artefact(1e-6, 1e-4, [moved], 0.01)
     assert not dg.size_artefact(0.3, 0.5, [moved], 0.01)
+
+
+# --------------------------------------------------------------------------- two candidates together
+
+
+def _pair_world(rng, truth_a, truth_b):
+    """A dataset in which A (angles) and B (Cs) both act, their effects adding; each candidate's
+    design around the shared baseline runs, as the workflow runs them."""
+    truth = expected(QUANTITIES) + (expected(QUANTITIES, A, truth_a) - expected(QUANTITIES)) \
+        + (expected(QUANTITIES, B, truth_b) - expected(QUANTITIES))
+    y, u = measure(rng, QUANTITIES, truth)
+    baseline_runs = simulate(rng, QUANTITIES)
+    design_a, sur_a = surrogates_of(rng, A, baseline_samples=baseline_runs)
+    design_b, sur_b = surrogates_of(rng, B, baseline_samples=baseline_runs)
+    return y, u, design_a, sur_a, design_b, sur_b
+
+
+def test_the_additive_pair_adds_each_candidates_effect_to_the_baseline():
+    rng = np.random.default_rng(5)
+    _, _, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.5, 1500.0)
+    mean, var = dg.pair_predictions(sur_a, design_a, [0.0, 0.7], sur_b, design_b, [1100.0, 1700.0])
+    a = np.array([s.predict([0.0, 0.7])[0] for s in sur_a]).T       # (2, N)
+    b = np.array([s.predict([1100.0, 1700.0])[0] for s in sur_b]).T
+    f0 = (a[0] + b[0]) / 2
+    assert mean[0, 0] == pytest.approx(f0)
+    assert mean[1, 0] == pytest.approx(f0 + a[1] - a[0])
+    assert mean[1, 1] == pytest.approx(f0 + a[1] - a[0] + b[1] - b[0])
+    se_a = np.array([s.predict([0.7])[1][0] for s in sur_a])
+    se_b = np.array([s.predict([1700.0])[1][0] for s in sur_b])
+    assert var[1, 1] == pytest.approx(se_a**2 + se_b**2)
+
+
+def test_a_planted_pair_is_recovered_and_beats_each_candidate_alone(thresholds):
+    """Both effects planted: the pair's intervals hold both truths, it fits to its degrees of
+    freedom, and held out it predicts better than the baseline; each alone leaves the other's
+    misfit (20 datasets)."""
+    rng = np.random.default_rng(11)
+    labels = [c for _, c in QUANTITIES]
+    covered_a, covered_b, fits, gains, better = 0, 0, 0, 0, 0
+    for _ in range(20):
+        y, u, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.6, 1500.0)
+        pair = dg.fit_pair(("A", "B"), sur_a, design_a, sur_b, design_b, y, u, labels,
+                           confidence=thresholds.confidence, grid_points=121)
+        (lo_a, hi_a), (lo_b, hi_b) = pair.intervals
+        covered_a += lo_a <= 0.6 <= hi_a
+        covered_b += lo_b <= 1500.0 <= hi_b
+        fits += pair.p_value > 0.01
+        gains += pair.heldout.gain >= thresholds.min_heldout_gain
+        alone = [dg.assess_candidate(n, s, y, u, labels, d, thresholds)
+                 for n, s, d in (("A", sur_a, design_a), ("B", sur_b, design_b))]
+        better += all(pair.log10_marginal > r.evidence.log10_marginal + 2 for r in alone)
+    # each 95 % interval: at least 16 of 20 (P(fewer) = 0.003 at the nominal rate; measured 95 and 93 of 100)
+    assert covered_a >= 16 and covered_b >= 16 and fits >= 17 and gains >= 18 and better >= 18, \
+        (covered_a, covered_b, fits, gains, better)
+
+
+def test_the_pair_refuses_too_few_measurements():
+    rng = np.random.default_rng(2)
+    _, _, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.5, 1500.0)
+    with pytest.raises(ValueError, match="no degree of freedom"):
+        dg.fit_pair(("A", "B"), sur_a[:2], design_a, sur_b[:2], design_b, [31.0, 32.0], [0.5, 0.5], [0.1, 0.3],
+                    confidence=0.95)
