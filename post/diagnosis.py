@@ -84,6 +84,15 @@ uncertainties are those of `post.measured.Measurement` (``value_si``, ``uncertai
    `next_measurement` says what would). The thresholds are stated once, in decks/diagnosis.yaml
    (`load_thresholds`).
 
+5. Two candidates together (`fit_pair`, `python -m post.diagnosis_pair`): when two candidates each
+   remove a different part of the misfit, the pair's prediction is the first's surrogate plus the
+   second's effect from its own baseline (`pair_predictions`; additivity is a hypothesis, tested by
+   DEM runs at the fitted pair), fitted, weighed and held out as one candidate is, on a 2-d grid.
+   The second's effect carries its estimation variance, which is largest far from its baseline: a
+   second candidate that moves nothing still lowers the pair's chi2 a little and raises its
+   marginal likelihood by up to about log10 0.6 (measured, tests/test_diagnosis_statistics.py),
+   the same limitation as a single candidate's surrogate error at a design's end.
+
 4. What to measure next (`next_measurement`): at each condition the workflow can simulate, the
    difference of the two leading candidates' predictions divided by the combined noise (the
    measurement's expected standard uncertainty and both predictions' standard deviations), ranked.
@@ -351,6 +360,13 @@ class Surrogate:
         mean = phi @ self.coefficients
         var = np.einsum("ij,jk,ik->i", phi, self.covariance, phi)
         return mean, np.sqrt(np.maximum(var, 0.0))
+
+    def effect(self, x, x0: float) -> tuple[np.ndarray, np.ndarray]:
+        """Change of the mean response from ``x0`` to ``x`` (shape (k,)) and its standard error, from
+        the coefficients' covariance (zero at ``x0``: the two predictions share their errors)."""
+        d = self._basis(np.atleast_1d(x)) - self._basis([x0])
+        var = np.einsum("ij,jk,ik->i", d, self.covariance, d)
+        return d @ self.coefficients, np.sqrt(np.maximum(var, 0.0))
 
     def interval(self, x, confidence: float = 0.95, new_seed: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) at ``x``: of the mean response, or with ``new_seed`` of one further heap."""
@@ -853,19 +869,18 @@ def pair_predictions(surrogates_a: Sequence[Surrogate], design_a: Design, x_a,
                      surrogates_b: Sequence[Surrogate], design_b: Design, x_b) -> tuple[np.ndarray, np.ndarray]:
     """Means and variances (Ka, Kb, N) of the additive model at every (x_a, x_b).
 
-    The model: f(x_a, x_b) = f0 + [f_a(x_a) - f_a(a0)] + [f_b(x_b) - f_b(b0)], each candidate's
-    surrogate f taken as its effect from its own baseline (a0, b0) and f0 the mean of the two
-    surrogates at their baselines (both predict the baseline). The variance is the sum of the two
-    surrogates' prediction variances (their errors independent: separate designs). The hypothesis
-    is that the effects add: `tests/test_diagnosis_statistics.py` checks the arithmetic, and the
-    workflow's `pair --check` runs the DEM at the fitted pair to test it."""
+    The model: f(x_a, x_b) = f_a(x_a) + [f_b(x_b) - f_b(b0)]: candidate a's surrogate, which
+    carries the baseline's level, plus b's effect from its own baseline b0. The variance is a's
+    prediction variance plus that of b's effect (`Surrogate.effect`: zero at b0, so at b's baseline
+    the pair is candidate a alone, mean and variance; the two designs' errors are independent).
+    The hypothesis is that the effects add: `tests/test_diagnosis_statistics.py` checks the
+    arithmetic, and `python -m post.diagnosis_pair --check` runs the DEM at the fitted pair to test
+    it."""
     ma, va = _grid_predictions(surrogates_a, np.atleast_1d(x_a))
-    mb, vb = _grid_predictions(surrogates_b, np.atleast_1d(x_b))
-    a0, _ = _grid_predictions(surrogates_a, [design_a.baseline])
-    b0, _ = _grid_predictions(surrogates_b, [design_b.baseline])
-    f0 = (a0[0] + b0[0]) / 2.0
-    mean = f0 + (ma - a0[0])[:, None, :] + (mb - b0[0])[None, :, :]
-    return mean, va[:, None, :] + vb[None, :, :]
+    effects = [s.effect(np.atleast_1d(x_b), design_b.baseline) for s in surrogates_b]
+    db = np.column_stack([m for m, _ in effects])
+    vb = np.column_stack([se for _, se in effects]) ** 2
+    return ma[:, None, :] + db[None, :, :], va[:, None, :] + vb[None, :, :]
 
 
 def _profile_interval(grid: np.ndarray, design: Design, profile: np.ndarray, level: float) -> tuple[float, float]:

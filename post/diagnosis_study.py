@@ -355,6 +355,18 @@ def _point_samples(campaign: Campaign, tables: dict, e: dict, groups, runs: Path
     return out
 
 
+def candidate_design(campaign: Campaign, tables: dict, e: dict, ext: extensions.Extension, settings: list[Setting],
+                     seeds: list[int], heap_seeds: list[int], runs: Path) -> tuple[diagnosis.Design, list[dict]]:
+    """A candidate's design (the scale's ``design_points`` over its range, the baseline added) and,
+    per design point, the observables of every run at ``settings`` (`point_groups`)."""
+    design = diagnosis.design_points(ext.low, ext.high, tables["scale"]["diagnosis"]["design_points"],
+                                     include=ext.baseline)
+    point_samples = [_point_samples(campaign, extensions.apply(tables, ext, x), e,
+                                    point_groups(design, x, settings, seeds, heap_seeds), runs,
+                                    f"{ext.name} = {x:.4g}") for x in design.points]
+    return design, point_samples
+
+
 # --------------------------------------------------------------------------- synthesize
 
 
@@ -507,10 +519,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate = [], {}
     for name, ext in exts.items():
-        design = diagnosis.design_points(ext.low, ext.high, dscale["design_points"], include=ext.baseline)
-        point_samples = [_point_samples(campaign, extensions.apply(tables, ext, x), e,
-                                        point_groups(design, x, settings + proposals, seeds, heap_seeds), runs,
-                                        f"{name} = {x:.4g}") for x in design.points]
+        design, point_samples = candidate_design(campaign, tables, e, ext, settings + proposals, seeds, heap_seeds, runs)
         surrogates = [diagnosis.fit_surrogate(design.points, [values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))

@@ -113,3 +113,35 @@ def test_a_design_heap_seed_count_beyond_the_seeds_is_refused_before_any_run(roo
         diagnosis_study.diagnose(root, "smoke", root / "decks" / "measured" / "paper.yaml", [str(csv)],
                                  tmp_path / "runs", tmp_path / "out", design_heap_seeds=4)
     assert not (tmp_path / "runs").exists() and not (tmp_path / "out").exists()
+
+
+def _calibrated_csv(root, tmp_path, scale="smoke"):
+    mapping = config.load_tables(root, scale)["repose"]["heap"]["restitution_mapping"]
+    csv = tmp_path / "calibrated.csv"
+    csv.write_text("material,mapping,e_input\n" + "".join(f"{m},{mapping},{e}\n" for m, e in E.items()))
+    return csv
+
+
+@pytest.mark.parametrize("pair, words", [(["cohesion", "cohesion"], "two different candidates"),
+                                         (["cohesion", "stickiness"], "not in")])
+def test_a_bad_pair_is_refused_before_any_run(root, tmp_path, pair, words):
+    from post import diagnosis_pair
+
+    csv = _calibrated_csv(root, tmp_path)
+    code = diagnosis_pair.main(["--root", str(root), "--scale", "smoke", "--measured",
+                                str(root / "decks" / "measured" / "paper.yaml"), "--restitution", str(csv),
+                                "--runs", str(tmp_path / "runs"), "--candidates", *pair, "--out", str(tmp_path / "out")])
+    assert code == 2
+    assert not (tmp_path / "runs").exists() and not (tmp_path / "out").exists()
+
+
+def test_a_pair_from_the_cache_alone_refuses_missing_runs_and_writes_nothing(root, tmp_path, capsys):
+    from post import diagnosis_pair
+
+    csv = _calibrated_csv(root, tmp_path)
+    code = diagnosis_pair.main(["--root", str(root), "--scale", "smoke", "--measured",
+                                str(root / "decks" / "measured" / "paper.yaml"), "--restitution", str(csv),
+                                "--runs", str(tmp_path / "runs"), "--candidates", "size_ratio", "pp_restitution",
+                                "--out", str(tmp_path / "out"), "--cached-only"])
+    assert code == 2 and "not in the cache" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -506,13 +506,15 @@ def test_the_additive_pair_adds_each_candidates_effect_to_the_baseline():
     mean, var = dg.pair_predictions(sur_a, design_a, [0.0, 0.7], sur_b, design_b, [1100.0, 1700.0])
     a = np.array([s.predict([0.0, 0.7])[0] for s in sur_a]).T       # (2, N)
     b = np.array([s.predict([1100.0, 1700.0])[0] for s in sur_b]).T
-    f0 = (a[0] + b[0]) / 2
-    assert mean[0, 0] == pytest.approx(f0)
-    assert mean[1, 0] == pytest.approx(f0 + a[1] - a[0])
-    assert mean[1, 1] == pytest.approx(f0 + a[1] - a[0] + b[1] - b[0])
-    se_a = np.array([s.predict([0.7])[1][0] for s in sur_a])
-    se_b = np.array([s.predict([1700.0])[1][0] for s in sur_b])
-    assert var[1, 1] == pytest.approx(se_a**2 + se_b**2)
+    se_a = np.array([s.predict([0.0, 0.7])[1] for s in sur_a]).T
+    # at b's baseline the pair is candidate a alone, mean and variance
+    assert mean[:, 0] == pytest.approx(a) and var[:, 0] == pytest.approx(se_a**2)
+    assert mean[1, 1] == pytest.approx(a[1] + b[1] - b[0])
+    # b's effect carries less error than its two predictions apart (they share their errors)
+    se_effect = np.array([s.effect([1700.0], 1100.0)[1][0] for s in sur_b])
+    se_b = np.array([s.predict([1100.0, 1700.0])[1] for s in sur_b]).T
+    assert var[1, 1] == pytest.approx(se_a[1] ** 2 + se_effect**2)
+    assert (se_effect**2 < se_b[0] ** 2 + se_b[1] ** 2).all()
 
 
 def test_a_planted_pair_is_recovered_and_beats_each_candidate_alone(thresholds):
@@ -534,7 +536,7 @@ def test_a_planted_pair_is_recovered_and_beats_each_candidate_alone(thresholds):
         alone = [dg.assess_candidate(n, s, y, u, labels, d, thresholds)
                  for n, s, d in (("A", sur_a, design_a), ("B", sur_b, design_b))]
         better += all(pair.log10_marginal > r.evidence.log10_marginal + 2 for r in alone)
-    # each 95 % interval: at least 16 of 20 (P(fewer) = 0.003 at the nominal rate; measured 95 and 93 of 100)
+    # each 95 % interval: at least 16 of 20 (P(fewer) = 0.003 at the nominal rate; measured 97 and 96 of 100)
     assert covered_a >= 16 and covered_b >= 16 and fits >= 17 and gains >= 18 and better >= 18, \
         (covered_a, covered_b, fits, gains, better)
 
@@ -545,3 +547,31 @@ def test_the_pair_refuses_too_few_measurements():
     with pytest.raises(ValueError, match="no degree of freedom"):
         dg.fit_pair(("A", "B"), sur_a[:2], design_a, sur_b[:2], design_b, [31.0, 32.0], [0.5, 0.5], [0.1, 0.3],
                     confidence=0.95)
+
+
+def test_a_second_candidate_that_moves_nothing_adds_no_decisive_evidence(thresholds):
+    """A candidate that acts on no measured condition renders the baseline's decks at every design
+    point, so its design is the baseline's runs again. The pair then leaves its parameter
+    unconstrained, but the variance of its effect, estimated as zero, widens the denominators away
+    from its baseline (the likelihood has no normalisation: module docstring, item 2), so the pair's
+    chi2 is lower and its marginal likelihood higher than the first candidate's alone: measured
+    over 50 datasets, log10 0.09-0.64 (median 0.20), chi2 0.9-5.8 lower. Bounded here (20 datasets)
+    at half the decisive margin, the rule that would read it as evidence."""
+    rng = np.random.default_rng(2024)
+    labels = [c for _, c in QUANTITIES]
+    idle = B.design()
+    covered, gains = 0, []
+    for _ in range(20):
+        y, u = measure(rng, QUANTITIES, expected(QUANTITIES, A, 0.6))
+        baseline_runs = simulate(rng, QUANTITIES)
+        design_a, sur_a = surrogates_of(rng, A, baseline_samples=baseline_runs)
+        sur_idle = [dg.fit_surrogate(idle.points, [baseline_runs[i]] * len(idle.points))
+                    for i in range(len(QUANTITIES))]
+        pair = dg.fit_pair(("A", "idle"), sur_a, design_a, sur_idle, idle, y, u, labels, confidence=0.95,
+                           grid_points=121)
+        alone = dg.assess_candidate("A", sur_a, y, u, labels, design_a, thresholds)
+        assert pair.intervals[1] == pytest.approx((B.low, B.high))
+        covered += pair.intervals[0][0] <= 0.6 <= pair.intervals[0][1]
+        gains.append(pair.log10_marginal - alone.evidence.log10_marginal)
+    assert covered >= 16
+    assert 0.0 <= min(gains) and max(gains) < thresholds.decisive_log10_bayes / 2, gains

@@ -188,6 +188,36 @@ def test_the_measured_file_alone_gives_the_same_diagnosis(diagnosed, tmp_path):
         assert again[key] == planted[key], key
 
 
+def test_a_pair_with_a_candidate_that_moves_nothing_is_the_other_alone(diagnosed):
+    """Two candidates together on the planted drop dataset: the speed-dependent restitution and the
+    particle-particle restitution, which acts on no drop. The pair recovers the planted exponent,
+    leaves the second parameter unconstrained, gains nothing in evidence over the first alone,
+    and the DEM at the fitted pair (new drops at the fitted exponent) agrees with the additive
+    prediction."""
+    work, (d, _, measured), _ = diagnosed
+    out = work / "results" / "smoke" / "pair"
+    calib = work / "results" / "smoke" / "restitution" / "calibration"
+    proc = subprocess.run([sys.executable, "-m", "post.diagnosis_pair", "--scale", "smoke", "--measured", str(measured),
+                           "--restitution", str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv"),
+                           "--runs", str(work / "results" / "smoke" / "diagnosis" / "runs"), "--candidates",
+                           "speed_dependent_restitution", "pp_restitution", "--out", str(out), "--check",
+                           "--workers", "2"], cwd=work, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    pair = json.loads((out / "pair.json").read_text())
+    low, high = pair["ci95"]["speed_dependent_restitution"]
+    assert low <= PLANTED_EXPONENT <= high
+    ext = yaml.safe_load((work / "decks" / "extensions.yaml").read_text())["candidates"]
+    assert pair["ci95"]["pp_restitution"] == pytest.approx(ext["pp_restitution"]["range"])   # unconstrained
+    # no decisive evidence from the idle parameter (tests/test_diagnosis_statistics.py: the variance
+    # of an effect estimated as zero lowers the chi2 a little)
+    assert 0.0 <= pair["log10_bayes_over_each"]["speed_dependent_restitution"] < 1.0
+    assert pair["chi2"] <= d["evidence"]["speed_dependent_restitution"]["chi2_fitted"] + 0.5
+    assert pair["additivity_checked"]
+    assert pair["n_dem_runs"] > 0                        # the drops at the fitted exponent are new
+    assert pair["check"]["p_value"] > 0.01, pair["check"]
+    assert (out / "pair.png").stat().st_size > 500 and "together" in (out / "pair.md").read_text()
+
+
 BAD_MEASURED = {
     "unit": ({"unit": "deg"}, ["measurement 0", "field 'unit'"]),
     "uncertainty": ({"uncertainty": 0.0}, ["measurement 0", "field 'uncertainty'"]),
