@@ -26,6 +26,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy import stats
 
 from post import config, diagnosis, extensions, measured
 from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _samples, _setup, candidate_design,
@@ -102,7 +103,6 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
                          "additive": float(pair.prediction[i]), "additive_sd": float(pair.prediction_sd[i]),
                          "z": float((v.mean() - pair.prediction[i]) / se)})
         z = np.array([r["z"] for r in rows])
-        from scipy import stats
         chi2 = float(z @ z)
         checked = {"at": {names[0]: x_a, names[1]: x_b}, "measurements": rows, "chi2": chi2, "dof": len(z),
                    "p_value": float(stats.chi2.sf(chi2, len(z))),
