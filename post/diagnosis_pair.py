@@ -29,15 +29,12 @@ import numpy as np
 from scipy import stats
 
 from post import config, diagnosis, extensions, measured
-from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _samples, _setup, candidate_design,
-                                  point_groups, setting_of)
+from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
+                                  candidate_design, measured_arrays, observable_values, point_groups,
+                                  select_candidates)
 from post.io import write_json
 
 __all__ = ["fit_pair_to_data", "main"]
-
-
-def _values(samples: dict, setting, name: str) -> np.ndarray:
-    return np.array([r[name] for r in samples[setting]], dtype=float)
 
 
 def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path,
@@ -52,9 +49,7 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
         raise config.TableError(f"candidates {list(names)}: a pair needs two different candidates")
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
-    unknown = [n for n in names if n not in exts]
-    if unknown:
-        raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml (known: {', '.join(exts)})")
+    exts = select_candidates(exts, list(names), root)
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     table = _diagnosis_table(root)
     dscale = tables["scale"]["diagnosis"]
@@ -62,24 +57,22 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
     heap_seeds = seeds[:dscale["design_heap_seeds"]]
     campaign = Campaign(workers, cached_only)
     ms = data.measurements
-    settings_of = [setting_of(m.study, m.conditions) for m in ms]
-    settings = sorted(set(settings_of))
-    labels = [s.label for s in settings_of]
-    y = np.array([m.value_si for m in ms])
-    u = np.array([m.uncertainty_si for m in ms])
+    arrays = measured_arrays(data)
+    settings_of, settings, labels, y, u = arrays.settings_of, arrays.settings, arrays.labels, arrays.y, arrays.u
 
     base = _samples(campaign, tables, e, settings, seeds, runs, "baseline")
     fits, alone = {}, {}
     for name in names:
         design, point_samples = candidate_design(campaign, tables, e, exts[name], settings, seeds, heap_seeds, runs)
-        surrogates = [diagnosis.fit_surrogate(design.points, [_values(ps, s, m.observable) for ps in point_samples],
+        surrogates = [diagnosis.fit_surrogate(design.points,
+                                              [observable_values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         fits[name] = (design, surrogates)
         alone[name] = diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds)
     (design_a, sur_a), (design_b, sur_b) = fits[names[0]], fits[names[1]]
     pair = diagnosis.fit_pair(names, sur_a, design_a, sur_b, design_b, y, u, labels,
                               confidence=thresholds.confidence)
-    base_res = diagnosis.residuals(y, u, [_values(base, s, m.observable) for s, m in zip(settings_of, ms)],
+    base_res = diagnosis.residuals(y, u, [observable_values(base, s, m.observable) for s, m in zip(settings_of, ms)],
                                    flag_z=thresholds.flag_z)
 
     checked = None
@@ -95,7 +88,7 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
                                         f"{names[0]} = {x_a:.4g} with {names[1]} = {x_b:.4g}"))
         rows = []
         for i, (s, m) in enumerate(zip(settings_of, ms)):
-            v = _values(runs_at, s, m.observable)
+            v = observable_values(runs_at, s, m.observable)
             seed_sd = max(sur_a[i].pooled_sd, sur_b[i].pooled_sd)   # the designs' seed noise of this quantity
             se = math.sqrt(pair.prediction_sd[i] ** 2 + seed_sd**2 / len(v))
             rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
@@ -144,10 +137,6 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
     (outdir / "pair.md").write_text(report(out))
     write_json(out, outdir / "pair.json")
     return out
-
-
-def _num(v):
-    return None if v is None or not math.isfinite(v) else float(v)
 
 
 def report(d: dict) -> str:

@@ -436,6 +436,42 @@ def _num(x):
     return None if x is None or not math.isfinite(float(x)) else float(x)
 
 
+def select_candidates(exts: dict, candidates: list[str] | None, root: Path) -> dict:
+    """``exts`` restricted to ``candidates`` (None: all); raises `TableError` naming the unknown."""
+    if candidates is None:
+        return exts
+    unknown = [c for c in candidates if c not in exts]
+    if unknown:
+        raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml (known: {', '.join(exts)})")
+    return {c: exts[c] for c in candidates}
+
+
+@dataclass(frozen=True)
+class MeasuredArrays:
+    """A dataset as the fits read it: per measurement its simulation setting, condition label,
+    value and standard uncertainty (base units); ``settings`` the distinct settings, sorted."""
+
+    settings_of: list
+    settings: list
+    labels: list
+    y: np.ndarray
+    u: np.ndarray
+
+
+def measured_arrays(data) -> MeasuredArrays:
+    """`MeasuredArrays` of a loaded measured-data file (`post.measured.load_measured`)."""
+    ms = data.measurements
+    settings_of = [setting_of(m.study, m.conditions) for m in ms]
+    return MeasuredArrays(settings_of=settings_of, settings=sorted(set(settings_of)),
+                          labels=[st.label for st in settings_of],
+                          y=np.array([m.value_si for m in ms]), u=np.array([m.uncertainty_si for m in ms]))
+
+
+def observable_values(samples: dict, setting, name: str) -> np.ndarray:
+    """One observable's per-seed values of one setting from `_samples`' output."""
+    return np.array([r[name] for r in samples[setting]], dtype=float)
+
+
 def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting]) -> list[Setting]:
     mats = [m for m, v in tables["materials"]["materials"].items() if "density" in v]
     heaps = tables["scale"]["diagnosis"]["heap_proposals"]
@@ -456,12 +492,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     ``cached_only``: run nothing (`Campaign`)."""
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
-    if candidates is not None:   # a subset; an empty one diagnoses the baseline (and size check) alone
-        unknown = [c for c in candidates if c not in exts]
-        if unknown:
-            raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml "
-                                    f"(known: {', '.join(exts)})")
-        exts = {c: exts[c] for c in candidates}
+    # a subset; an empty one diagnoses the baseline (and size check) alone
+    exts = select_candidates(exts, candidates, root)
     table = _diagnosis_table(root)
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     dscale = tables["scale"]["diagnosis"]
@@ -472,22 +504,17 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     heap_seeds = seeds[:n_heap_seeds]
     campaign = Campaign(workers, cached_only)
     ms = data.measurements
-    settings_of = [setting_of(m.study, m.conditions) for m in ms]
-    settings = sorted(set(settings_of))
-    labels = [s.label for s in settings_of]
-    y = np.array([m.value_si for m in ms])
-    u = np.array([m.uncertainty_si for m in ms])
+    arrays = measured_arrays(data)
+    settings_of, settings, labels, y, u = arrays.settings_of, arrays.settings, arrays.labels, arrays.y, arrays.u
     proposals = _proposal_settings(tables, table, set(settings))
     sand = tables["segregation"]["sand_material"]
     prop_items = [(s, o) for s in proposals for o in observables_of(s, sand) if o in table["measurement_noise"]
                   and o in ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")]
 
-    def values(samples, setting, name):
-        return np.array([r[name] for r in samples[setting]], dtype=float)
-
     # 1. the baseline at every measured condition
     base_samples = _samples(campaign, tables, e, settings + proposals, seeds, runs, "baseline")
-    base = diagnosis.residuals(y, u, [values(base_samples, s, m.observable) for s, m in zip(settings_of, ms)],
+    base = diagnosis.residuals(y, u, [observable_values(base_samples, s, m.observable)
+                                      for s, m in zip(settings_of, ms)],
                                flag_z=thresholds.flag_z)
 
     # 1b. finite heap size: the baseline's heap measurements again with the size check's heaps
@@ -497,14 +524,14 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     if n_large and heap_settings:
         large_tables = _at_particles(tables, n_large)
         large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
-        samples_large = [values(large, s, m.observable) if s.kind == "heap" else values(base_samples, s, m.observable)
+        samples_large = [observable_values(large if s.kind == "heap" else base_samples, s, m.observable)
                          for s, m in zip(settings_of, ms)]
         base_large = diagnosis.residuals(y, u, samples_large, flag_z=thresholds.flag_z)
         rows = []
         for i, (s, m) in enumerate(zip(settings_of, ms)):
             if s.kind != "heap":
                 continue
-            a, b = values(base_samples, s, m.observable), values(large, s, m.observable)
+            a, b = observable_values(base_samples, s, m.observable), observable_values(large, s, m.observable)
             diff = float(b.mean() - a.mean())
             se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
             rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
@@ -520,13 +547,15 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     results, per_candidate = [], {}
     for name, ext in exts.items():
         design, point_samples = candidate_design(campaign, tables, e, ext, settings + proposals, seeds, heap_seeds, runs)
-        surrogates = [diagnosis.fit_surrogate(design.points, [values(ps, s, m.observable) for ps in point_samples],
+        surrogates = [diagnosis.fit_surrogate(design.points,
+                                              [observable_values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
-        prop_sur = [diagnosis.fit_surrogate(design.points, [values(ps, s, o) for ps in point_samples], log_x=design.log)
+        prop_sur = [diagnosis.fit_surrogate(design.points, [observable_values(ps, s, o) for ps in point_samples],
+                                            log_x=design.log)
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
-                               "design_values": [[values(ps, s, m.observable) for ps in point_samples]
+                               "design_values": [[observable_values(ps, s, m.observable) for ps in point_samples]
                                                  for s, m in zip(settings_of, ms)]}
     decision = diagnosis.name_cause(base, results, thresholds)
     if not results and decision.reason == diagnosis.NOT_EXPLAINED:
@@ -662,11 +691,7 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     data = measured.load_measured(measured_path, root)
     tables = config.load_tables(root, scale)
     exts = extensions.load_extensions(tables, root)
-    if candidates is not None:
-        unknown = [c for c in candidates if c not in exts]
-        if unknown:
-            raise config.TableError(f"candidates {unknown}: not in {root}/decks/extensions.yaml (known: {', '.join(exts)})")
-        exts = {c: exts[c] for c in candidates}
+    exts = select_candidates(exts, candidates, root)
     table = _diagnosis_table(root)
     dscale = tables["scale"]["diagnosis"]
     seeds = list(range(dscale["seeds"]))

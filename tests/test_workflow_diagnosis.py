@@ -188,7 +188,7 @@ def test_the_measured_file_alone_gives_the_same_diagnosis(diagnosed, tmp_path):
         assert again[key] == planted[key], key
 
 
-def test_a_pair_with_a_candidate_that_moves_nothing_is_the_other_alone(diagnosed):
+def test_a_pair_with_a_candidate_that_moves_nothing_recovers_the_other(diagnosed):
     """Two candidates together on the planted drop dataset: the speed-dependent restitution and the
     particle-particle restitution, which acts on no drop. The pair recovers the planted exponent,
     leaves the second parameter unconstrained, gains nothing in evidence over the first alone,
