@@ -257,17 +257,56 @@ def execute(job: Job) -> tuple[dict, bool]:
     tmp = workdir / ".observables.json.tmp"
     tmp.write_text(json.dumps({"key": job.key, "observables": obs}, indent=2))
     os.replace(tmp, done)
+    (workdir / FAILED).unlink(missing_ok=True)
     return obs, True
+
+
+#: A tolerated failure's record in its run directory (never ``observables.json``: it is no result).
+FAILED = "failed.json"
+#: What a proposed condition may end in without stopping the diagnosis: outcomes of the deck (the
+#: same deck fails again). A killed run, a LIGGGHTS error or a time step beyond its limits still stops it.
+TOLERATED_FAILURES = (heap.HeapFailure, DegenerateRun)
+
+
+@dataclass(frozen=True)
+class RunFailure:
+    """A simulation that ran and failed as an outcome of its deck (`TOLERATED_FAILURES`)."""
+
+    reason: str
+
+
+def execute_or_failure(job: Job) -> tuple[dict | RunFailure, bool]:
+    """`execute`, with a tolerated failure returned (and recorded in ``failed.json``) instead of raised.
+
+    A recorded failure of the same deck is returned without running again; `execute` itself ignores
+    it and runs the deck (a measured condition must not be skipped on a record).
+    """
+    failed = Path(job.workdir) / FAILED
+    if failed.exists():
+        previous = json.loads(failed.read_text())
+        if previous.get("key") == job.key:
+            return RunFailure(previous["reason"]), False
+    try:
+        return execute(job)
+    except TOLERATED_FAILURES as exc:
+        reason = str(exc).splitlines()[0]
+        Path(job.workdir).mkdir(parents=True, exist_ok=True)
+        tmp = Path(job.workdir) / ".failed.json.tmp"
+        tmp.write_text(json.dumps({"key": job.key, "reason": reason, "error": type(exc).__name__}, indent=2))
+        os.replace(tmp, failed)
+        return RunFailure(reason), True
 
 
 class MissingRuns(RuntimeError):
     """A cached-only diagnosis needs simulations that are not in the run cache."""
 
 
-def is_cached(job: Job) -> bool:
-    """Whether ``job``'s directory holds a finished run of the same deck."""
-    done = Path(job.workdir) / "observables.json"
-    return done.exists() and json.loads(done.read_text()).get("key") == job.key
+def is_cached(job: Job, failures_count: bool = False) -> bool:
+    """Whether ``job``'s directory holds a finished run of the same deck (``failures_count``: or a
+    recorded tolerated failure of it)."""
+    names = ("observables.json", FAILED) if failures_count else ("observables.json",)
+    return any((Path(job.workdir) / n).exists() and json.loads((Path(job.workdir) / n).read_text()).get("key") == job.key
+               for n in names)
 
 
 class Campaign:
@@ -283,21 +322,26 @@ class Campaign:
         self.results: dict[str, dict] = {}
         self.new_runs = 0
 
-    def run(self, jobs: list[Job], what: str = "") -> list[dict]:
-        todo = {j.key: j for j in jobs if j.key not in self.results}
+    def run(self, jobs: list[Job], what: str = "", tolerate: bool = False) -> list[dict | RunFailure]:
+        """Each job's observables, in order. ``tolerate``: a run ending in a `TOLERATED_FAILURES`
+        gives its `RunFailure` instead of stopping everything (for proposed conditions)."""
+        # a strict call never takes a failure recorded by a tolerant one: it runs the deck and raises
+        todo = {j.key: j for j in jobs
+                if j.key not in self.results or (not tolerate and isinstance(self.results[j.key], RunFailure))}
         if todo:
             print(f"[diagnosis] {what}: {len(todo)} distinct runs ({len(jobs)} asked)", file=sys.stderr, flush=True)
         items = list(todo.values())
         if self.cached_only:
-            missing = [j for j in items if not is_cached(j)]
+            missing = [j for j in items if not is_cached(j, failures_count=tolerate)]
             if missing:
                 raise MissingRuns(f"{what}: {len(missing)} of {len(items)} runs are not in the cache (first: "
                                   f"{missing[0].kind} {missing[0].workdir}); run without --cached-only")
+        runner = execute_or_failure if tolerate else execute
         if self.workers > 1 and len(items) > 1:
             with ProcessPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
-                outcomes = list(pool.map(execute, items))
+                outcomes = list(pool.map(runner, items))
         else:
-            outcomes = [execute(j) for j in items]
+            outcomes = [runner(j) for j in items]
         for j, (obs, ran) in zip(items, outcomes):
             self.results[j.key] = obs
             self.new_runs += int(ran)
@@ -323,10 +367,10 @@ def _setup(root: Path, scale: str, restitution_csvs: list[str]) -> tuple[dict, d
 
 
 def _samples(campaign: Campaign, tables: dict, e: dict, settings: list[Setting], seeds: list[int], runs: Path,
-             what: str) -> dict[Setting, list[dict]]:
-    """Per setting, the observables of each seed (in seed order)."""
+             what: str, tolerate: bool = False) -> dict[Setting, list[dict | RunFailure]]:
+    """Per setting, the observables of each seed (in seed order); ``tolerate``: `Campaign.run`'s."""
     jobs = [prepare(tables, e, s, k, runs) for s in settings for k in seeds]
-    out = campaign.run(jobs, what)
+    out = campaign.run(jobs, what, tolerate=tolerate)
     n = len(seeds)
     return {s: out[i * n:(i + 1) * n] for i, s in enumerate(settings)}
 
@@ -347,23 +391,33 @@ def point_groups(design: diagnosis.Design, x: float, settings: list[Setting], se
     return [([s for s in settings if s.kind == "drop"], seeds), ([s for s in settings if s.kind != "drop"], heap_seeds)]
 
 
-def _point_samples(campaign: Campaign, tables: dict, e: dict, groups, runs: Path, what: str) -> dict[Setting, list[dict]]:
-    out: dict[Setting, list[dict]] = {}
+def _point_samples(campaign: Campaign, tables: dict, e: dict, groups, runs: Path, what: str,
+                   tolerate: bool = False) -> dict[Setting, list[dict | RunFailure]]:
+    out: dict[Setting, list[dict | RunFailure]] = {}
     for settings, seeds in groups:
         if settings:
-            out.update(_samples(campaign, tables, e, settings, seeds, runs, what))
+            out.update(_samples(campaign, tables, e, settings, seeds, runs, what, tolerate))
     return out
 
 
 def candidate_design(campaign: Campaign, tables: dict, e: dict, ext: extensions.Extension, settings: list[Setting],
-                     seeds: list[int], heap_seeds: list[int], runs: Path) -> tuple[diagnosis.Design, list[dict]]:
+                     seeds: list[int], heap_seeds: list[int], runs: Path,
+                     proposals: list[Setting] = ()) -> tuple[diagnosis.Design, list[dict]]:
     """A candidate's design (the scale's ``design_points`` over its range, the baseline added) and,
-    per design point, the observables of every run at ``settings`` (`point_groups`)."""
+    per design point, the observables of every run at ``settings`` (`point_groups`) and at the
+    proposed conditions ``proposals``, whose runs may end in a `RunFailure` (a jammed funnel at
+    one end of a range drops that proposal, not the diagnosis)."""
     design = diagnosis.design_points(ext.low, ext.high, tables["scale"]["diagnosis"]["design_points"],
                                      include=ext.baseline)
-    point_samples = [_point_samples(campaign, extensions.apply(tables, ext, x), e,
-                                    point_groups(design, x, settings, seeds, heap_seeds), runs,
-                                    f"{ext.name} = {x:.4g}") for x in design.points]
+    point_samples = []
+    for x in design.points:
+        at = extensions.apply(tables, ext, x)
+        what = f"{ext.name} = {x:.4g}"
+        samples = _point_samples(campaign, at, e, point_groups(design, x, settings, seeds, heap_seeds), runs, what)
+        if proposals:
+            samples.update(_point_samples(campaign, at, e, point_groups(design, x, list(proposals), seeds, heap_seeds),
+                                          runs, f"{what}, proposed conditions", tolerate=True))
+        point_samples.append(samples)
     return design, point_samples
 
 
@@ -472,6 +526,21 @@ def observable_values(samples: dict, setting, name: str) -> np.ndarray:
     return np.array([r[name] for r in samples[setting]], dtype=float)
 
 
+def proposal_failures(design: diagnosis.Design, point_samples: list[dict], proposals: list[Setting]) -> dict:
+    """The proposed conditions whose runs failed somewhere in a candidate's design: per setting, the
+    design values where runs failed (``values``), how many of how many runs (``runs_failed``,
+    ``runs``) and the first failure's ``reason``. Such a proposal has no surrogate over the range,
+    so it is dropped from the ranking for that candidate (the diagnosis itself goes on)."""
+    out = {}
+    for s in proposals:
+        per_point = [[r for r in ps[s] if isinstance(r, RunFailure)] for ps in point_samples]
+        bad = [(float(x), f) for x, f in zip(design.points, per_point) if f]
+        if bad:
+            out[s] = {"values": [x for x, _ in bad], "runs_failed": sum(len(f) for _, f in bad),
+                      "runs": sum(len(ps[s]) for ps in point_samples), "reason": bad[0][1][0].reason}
+    return out
+
+
 def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting]) -> list[Setting]:
     mats = [m for m, v in tables["materials"]["materials"].items() if "density" in v]
     heaps = tables["scale"]["diagnosis"]["heap_proposals"]
@@ -511,8 +580,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     prop_items = [(s, o) for s in proposals for o in observables_of(s, sand) if o in table["measurement_noise"]
                   and o in ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")]
 
-    # 1. the baseline at every measured condition
-    base_samples = _samples(campaign, tables, e, settings + proposals, seeds, runs, "baseline")
+    # 1. the baseline at every measured condition (and at the proposed ones, whose runs may fail)
+    base_samples = _samples(campaign, tables, e, settings, seeds, runs, "baseline")
+    base_samples.update(_samples(campaign, tables, e, proposals, seeds, runs, "baseline, proposed conditions",
+                                 tolerate=True))
     base = diagnosis.residuals(y, u, [observable_values(base_samples, s, m.observable)
                                       for s, m in zip(settings_of, ms)],
                                flag_z=thresholds.flag_z)
@@ -544,14 +615,20 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                                           thresholds.discrepancy_p)}
 
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
-    results, per_candidate = [], {}
+    results, per_candidate, dropped = [], {}, []
     for name, ext in exts.items():
-        design, point_samples = candidate_design(campaign, tables, e, ext, settings + proposals, seeds, heap_seeds, runs)
+        design, point_samples = candidate_design(campaign, tables, e, ext, settings, seeds, heap_seeds, runs,
+                                                 proposals=proposals)
         surrogates = [diagnosis.fit_surrogate(design.points,
                                               [observable_values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
-        prop_sur = [diagnosis.fit_surrogate(design.points, [observable_values(ps, s, o) for ps in point_samples],
+        failed = proposal_failures(design, point_samples, proposals)
+        for s, why in failed.items():
+            dropped.append({"setting": s.label, "candidate": name, **why})
+        # a proposal whose runs failed at some design point has no surrogate for this candidate
+        prop_sur = [None if s in failed else
+                    diagnosis.fit_surrogate(design.points, [observable_values(ps, s, o) for ps in point_samples],
                                             log_x=design.log)
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
@@ -594,25 +671,37 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     next_m = None
     ranked = [v.name for v in decision.verdicts]
     if prop_items and ranked:
-        preds = {}
-        for name in ranked[:2]:
-            m, sd = diagnosis.predictive(per_candidate[name]["proposal_surrogates"], by_name[name].fit)
-            preds[name] = (m, sd)
-        if len(preds) < 2:   # one candidate tried: separate it from the baseline (its surrogates there)
-            sur = per_candidate[ranked[0]]["proposal_surrogates"]
-            at = [s.predict([per_candidate[ranked[0]]["design"].baseline]) for s in sur]
-            preds["baseline"] = (np.array([m[0] for m, _ in at]), np.array([se[0] for _, se in at]))
-        noise = [float(table["measurement_noise"][o]) for _, o in prop_items]
-        pair, props = diagnosis.next_measurement(preds, list(range(len(prop_items))), noise)
-        best = props[0]
-        s, o = prop_items[best.condition]
-        resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"],
-                                         thresholds.min_noise_units)
-        next_m = {"between": list(pair), "setting": s.label, "observable": o, "separation_in_noise": best.separation,
-                  "resolves": resolves, "reason": why,
-                  "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
-                  "ranking": [{"setting": prop_items[p.condition][0].label, "observable": prop_items[p.condition][1],
-                               "separation_in_noise": p.separation} for p in props[:8]]}
+        compared = ranked[:2]
+        # only the proposals every compared candidate could simulate over its whole design
+        usable = [i for i in range(len(prop_items))
+                  if all(per_candidate[n]["proposal_surrogates"][i] is not None for n in compared)]
+        left_out = [d for d in dropped if d["candidate"] in compared]
+        if not usable:
+            next_m = {"between": compared + (["baseline"] if len(compared) < 2 else []), "resolves": False,
+                      "reason": "every proposed condition failed to simulate in a compared candidate's design "
+                                "(dropped)", "dropped": left_out}
+        else:
+            preds = {}
+            for name in compared:
+                sur = [per_candidate[name]["proposal_surrogates"][i] for i in usable]
+                preds[name] = diagnosis.predictive(sur, by_name[name].fit)
+            if len(preds) < 2:   # one candidate tried: separate it from the baseline (its surrogates there)
+                sur = [per_candidate[ranked[0]]["proposal_surrogates"][i] for i in usable]
+                at = [s.predict([per_candidate[ranked[0]]["design"].baseline]) for s in sur]
+                preds["baseline"] = (np.array([m[0] for m, _ in at]), np.array([se[0] for _, se in at]))
+            noise = [float(table["measurement_noise"][prop_items[i][1]]) for i in usable]
+            pair, props = diagnosis.next_measurement(preds, usable, noise)
+            best = props[0]
+            s, o = prop_items[best.condition]
+            resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"],
+                                             thresholds.min_noise_units)
+            next_m = {"between": list(pair), "setting": s.label, "observable": o,
+                      "separation_in_noise": best.separation, "resolves": resolves, "reason": why,
+                      "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
+                      "ranking": [{"setting": prop_items[p.condition][0].label,
+                                   "observable": prop_items[p.condition][1],
+                                   "separation_in_noise": p.separation} for p in props[:8]],
+                      "dropped": left_out}
     elif not prop_items:
         next_m = {"reason": "no proposed condition is simulated at this scale (decks/diagnosis.yaml proposals)"}
 
@@ -664,6 +753,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         "size_check": size_check,
         "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
         "next_measurement": next_m,
+        # proposed conditions a candidate's design could not simulate (left out of its ranking)
+        "proposals_failed": dropped,
         "n_dem_runs": campaign.new_runs,
         "n_runs_used": len(campaign.results),
         "seeds": seeds, "design_points": dscale["design_points"], "design_heap_seeds": len(heap_seeds),
@@ -719,7 +810,9 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
                         continue
                     seen[job.key] = job
                     particles = job.payload["context"]["n_particles"] if job.kind == "heap" else None
-                    rows.append({"stage": what, "kind": job.kind, "particles": particles, "cached": is_cached(job)})
+                    # a proposal's recorded failure is cached: the diagnosis takes it without a run
+                    rows.append({"stage": what, "kind": job.kind, "particles": particles,
+                                 "cached": is_cached(job, failures_count=st in proposals)})
     return {"dataset": data.dataset, "scale": scale, "candidates": list(exts), "runs": rows}
 
 
@@ -1016,6 +1109,10 @@ def report(d: dict) -> str:
                       f"{nm['between'][1]} by {nm['separation_in_noise']:.2f} noise units."]
     elif nm:
         lines += ["", f"Next measurement: none ({nm['reason']})."]
+    for f in d.get("proposals_failed", []):
+        at = ", ".join(f"{v:.4g}" for v in f["values"])
+        lines += ["", f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
+                      f"{f['runs']} design runs (at {at}): {f['reason']}."]
     amount = {"solid_volume": "; a candidate that changes the sizes keeps that heap's solid volume",
               "particle_count": "; a candidate that changes the sizes keeps that count"}[d["heap_amount"]]
     lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap "

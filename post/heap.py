@@ -19,7 +19,13 @@ from typing import Mapping, Sequence
 
 from post import funnel, liggghts, materials
 
-__all__ = ["primes_above", "case_seeds", "template_seeds", "size_templates", "heap_context", "run_heap"]
+__all__ = ["primes_above", "case_seeds", "template_seeds", "size_templates", "heap_context", "run_heap", "HeapFailure"]
+
+
+class HeapFailure(liggghts.LiggghtsError):
+    """LIGGGHTS ran and the heap did not form as a measurement needs: the funnel jammed, the particles
+    never settled, or too few fitted in. An outcome of the deck (the same deck fails again), unlike a
+    killed or crashed run."""
 
 
 def primes_above(start: int, count: int) -> list[int]:
@@ -228,7 +234,7 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
     screen = run.screen.read_text(errors="replace")
 
     def fail(why: str) -> None:
-        raise liggghts.LiggghtsError(f"heap {workdir}: {why}")
+        raise HeapFailure(f"heap {workdir}: {why}")
 
     inserted = int(re.search(r"HEAP_INSERTED (\d+)", screen).group(1))
     if "HEAP_FILL_TIME_LIMIT" in screen:

@@ -249,3 +249,54 @@ def test_a_bad_truth_file_stops_the_workflow_before_any_run(tmp_path):
     assert proc.returncode != 0
     assert str(path) in proc.stderr and "field 'extension'" in proc.stderr
     assert not (work / "results").exists()
+
+
+#: A funnel outlet of 3.5 mm, under two diameters of the largest grain (2 mm): every heap jams
+#: (measured: 148 of 150 particles left in it). A real failure of the deck, not a mock.
+JAMMING_OUTLET = 0.0035
+
+
+def test_a_proposed_heap_that_jams_is_dropped_from_the_ranking_not_the_diagnosis(diagnosed, tmp_path):
+    """The planted drop dataset again, with the pure rubber heap proposed through a funnel that
+    jams: the diagnosis still names the planted cause, the jammed proposal is left out of the
+    ranking for each compared candidate with its reason, and the failures are recorded (not as
+    results), so a cached-only call reuses them and a strict run of the same deck still raises."""
+    work, (planted, _, measured), _ = diagnosed
+    fresh = copy_project(tmp_path / "fresh")
+    shutil.copytree(work / "results" / "smoke" / "restitution", fresh / "results" / "smoke" / "restitution")
+    runs = fresh / "results" / "smoke" / "diagnosis" / "runs"
+    shutil.copytree(work / "results" / "smoke" / "diagnosis" / "runs", runs)
+    edits = {"decks/scales/smoke.yaml": lambda t: t["diagnosis"].update(heap_proposals=True, particles=150),
+             "decks/diagnosis.yaml": lambda t: t["proposals"].update(rubber_fraction=[1.0]),
+             "decks/repose.yaml": lambda t: t["funnel"].update(outlet_diameter=JAMMING_OUTLET)}
+    for name, edit in edits.items():
+        table = yaml.safe_load((fresh / name).read_text())
+        edit(table)
+        (fresh / name).write_text(yaml.safe_dump(table, sort_keys=False))
+    calib = fresh / "results" / "smoke" / "restitution" / "calibration"
+    csvs = [str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv")]
+    pair = ["speed_dependent_restitution", "pp_restitution"]
+    d = diagnosis_study.diagnose(fresh, "smoke", measured, csvs, runs, tmp_path / "out", workers=2,
+                                 figures=False, candidates=pair)
+    assert d["named_cause"] == planted["named_cause"] == "speed_dependent_restitution"
+    assert d["parameter"] == planted["parameter"]          # the drops' runs are the planted diagnosis's
+    nm = d["next_measurement"]
+    assert nm["between"] == pair and nm["setting"].startswith("drop")
+    assert all(r["setting"].startswith("drop") for r in nm["ranking"])
+    assert {f["candidate"] for f in nm["dropped"]} == set(pair) and nm["dropped"] == d["proposals_failed"]
+    for f in nm["dropped"]:
+        assert f["setting"] == "heap rubber_fraction 1" and f["runs_failed"] == f["runs"] > 0
+        assert "left in the funnel" in f["reason"]
+    assert "Proposal dropped for speed_dependent_restitution" in (tmp_path / "out" / "report.md").read_text()
+    failed = list((runs / "heaps").glob(f"*/{diagnosis_study.FAILED}"))
+    assert failed and not any((f.parent / "observables.json").exists() for f in failed)
+    again = diagnosis_study.diagnose(fresh, "smoke", measured, csvs, runs, tmp_path / "again", figures=False,
+                                     candidates=pair, cached_only=True)
+    assert again["n_dem_runs"] == 0 and again["next_measurement"] == nm
+    # the record never stands for a run where one is needed: a strict run of the deck runs and raises
+    tables = diagnosis_study.config.load_tables(fresh, "smoke")
+    e = diagnosis_study.restitution_of(csvs, tables["repose"]["heap"]["restitution_mapping"])
+    job = diagnosis_study.prepare(tables, e, diagnosis_study.Setting("heap", rubber_fraction=1.0), 0, runs)
+    assert diagnosis_study.is_cached(job, failures_count=True) and not diagnosis_study.is_cached(job)
+    with pytest.raises(diagnosis_study.heap.HeapFailure, match="left in the funnel"):
+        diagnosis_study.execute(job)
