@@ -698,9 +698,11 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
             next_m = {"between": list(pair), "setting": s.label, "observable": o,
                       "separation_in_noise": best.separation, "resolves": resolves, "reason": why,
                       "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
+                      # every simulated proposal, best first: both predictions (base units) and the noise
                       "ranking": [{"setting": prop_items[p.condition][0].label,
                                    "observable": prop_items[p.condition][1],
-                                   "separation_in_noise": p.separation} for p in props[:8]],
+                                   "separation_in_noise": p.separation, "means": [p.mean_a, p.mean_b],
+                                   "sds": [p.sd_a, p.sd_b], "noise": p.noise} for p in props],
                       "dropped": left_out}
     elif not prop_items:
         next_m = {"reason": "no proposed condition is simulated at this scale (decks/diagnosis.yaml proposals)"}
@@ -768,6 +770,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
             plot_candidates(results, per_candidate, base, outdir / "candidates.png")
         plot_surrogates(results, per_candidate, out, outdir / "surrogates.png")
         plot_heldout(out, outdir / "heldout.png")
+        plot_proposals(out, outdir / "proposals.png")
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
     return out
@@ -1173,6 +1176,40 @@ def plot_heldout(d: dict, path: Path) -> None:
     ax.axhline(0, color="k", lw=0.8)
     ax.set_xticks(x, names, fontsize=7, rotation=30, ha="right")
     ax.set_ylabel("(predicted - measured) / combined sd")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_proposals(d: dict, path: Path) -> None:
+    """What to measure next: per simulated proposal (setting and observable), how far the two
+    compared candidates' predictions lie apart in units of the combined noise, best on top, against
+    decks/diagnosis.yaml's min_noise_units; proposals dropped because their runs failed are listed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    nm = d["next_measurement"] or {}
+    rows = nm.get("ranking", [])
+    dropped = sorted({f"{f['setting']} ({f['candidate']}: {f['reason'].split(': ')[-1]})"
+                      for f in nm.get("dropped", [])})
+    fig, ax = plt.subplots(figsize=(7.0, 1.2 + 0.32 * max(len(rows), 3) + 0.2 * len(dropped)))
+    if rows:
+        y = np.arange(len(rows))[::-1]
+        sep = [r["separation_in_noise"] for r in rows]
+        threshold = d["thresholds"]["min_noise_units"]
+        ax.barh(y, sep, color=["tab:green" if v >= threshold else "0.6" for v in sep])
+        ax.axvline(threshold, color="k", lw=0.8, ls="--", label=f"min_noise_units = {threshold:g}")
+        ax.set_yticks(y, [f"{r['observable']}, {r['setting']}" for r in rows], fontsize=7)
+        ax.set_xlabel(f"|{nm['between'][0]} - {nm['between'][1]}| / combined noise")
+        ax.legend(fontsize=8, loc="lower right")
+        title = f"{d['dataset']}: what to measure next"
+    else:
+        ax.set_axis_off()
+        title = f"{d['dataset']}: no proposal ranked ({nm.get('reason', 'no candidate')})"
+    if dropped:
+        title += "\ndropped (runs failed): " + "; ".join(dropped)
+    ax.set_title(title, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

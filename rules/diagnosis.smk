@@ -21,7 +21,7 @@ except MeasuredDataError as err:
     sys.exit(f"Error in the measured data:\n{err}")
 
 
-DIAGNOSIS_FIGURES = ["residuals", "candidates", "surrogates", "heldout"]
+DIAGNOSIS_FIGURES = ["residuals", "candidates", "surrogates", "heldout", "proposals"]
 DIAGNOSIS_CAPTIONS = then_captions(*(
     caption_command(f"diagnosis_{name}.rst", caption_of(f"{OUT}/diagnosis/{MEASURED.dataset}/{name}.png"),
                     diagnosis=f"{OUT}/diagnosis/{MEASURED.dataset}/diagnosis.json")
@@ -71,6 +71,7 @@ rule diagnosis:
         candidates=diagnosis_figure("candidates"),
         surrogates=diagnosis_figure("surrogates"),
         heldout=diagnosis_figure("heldout"),
+        proposals=diagnosis_figure("proposals"),
         captions=[f"{OUT}/diagnosis/{{dataset}}/{name}.caption.rst" for name in DIAGNOSIS_FIGURES],
     input:
         measured=str(MEASURED.path),

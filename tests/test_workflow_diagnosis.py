@@ -84,7 +84,7 @@ def test_the_planted_cause_is_named_with_its_parameter_and_gain(diagnosed):
         assert key in d
     assert set(d["evidence"]) == {"size_ratio", "polydispersity", "rubber_density", "cross_friction", "cohesion",
                                   "pp_restitution", "speed_dependent_restitution"}
-    for name in ("report.md", "residuals.png", "candidates.png", "surrogates.png", "heldout.png"):
+    for name in ("report.md", "residuals.png", "candidates.png", "surrogates.png", "heldout.png", "proposals.png"):
         assert (out / name).stat().st_size > 500
     assert "speed_dependent_restitution" in (out / "report.md").read_text()
 
@@ -101,10 +101,11 @@ def report_html(diagnosed, tmp_path_factory):
 def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html):
     work, report, d = report_html
     html = report.read_text(errors="replace")
-    for figure in ("residuals.png", "candidates.png", "surrogates.png", "heldout.png"):
+    for figure in ("residuals.png", "candidates.png", "surrogates.png", "heldout.png", "proposals.png"):
         assert figure in html
     for caption in ("captions/diagnosis_residuals.rst", "captions/diagnosis_candidates.rst",
-                    "captions/diagnosis_surrogates.rst", "captions/diagnosis_heldout.rst"):
+                    "captions/diagnosis_surrogates.rst", "captions/diagnosis_heldout.rst",
+                    "captions/diagnosis_proposals.rst"):
         first_words = " ".join((work / "rules" / caption).read_text().split()[:2])
         assert first_words in html, caption
     # this run's headline: the named cause and the held-out gain, read here from the dataset's
