@@ -814,9 +814,50 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
                     seen[job.key] = job
                     particles = job.payload["context"]["n_particles"] if job.kind == "heap" else None
                     # a proposal's recorded failure is cached: the diagnosis takes it without a run
-                    rows.append({"stage": what, "kind": job.kind, "particles": particles,
-                                 "cached": is_cached(job, failures_count=st in proposals)})
+                    cached = is_cached(job, failures_count=st in proposals)
+                    rows.append({"stage": what, "kind": job.kind, "particles": particles, "cached": cached,
+                                 "rubber_fraction": st.rubber_fraction if job.kind == "heap" else None,
+                                 "core_s": _measured_core_seconds(job) if cached else None})
     return {"dataset": data.dataset, "scale": scale, "candidates": list(exts), "runs": rows}
+
+
+def _measured_core_seconds(job: Job) -> float | None:
+    """A finished heap's wall time times its MPI ranks (heap.json); None for a drop or a failure."""
+    summary = Path(job.workdir) / "heap.json"
+    if job.kind != "heap" or not summary.exists():
+        return None
+    h = json.loads(summary.read_text())
+    return float(h["wall_time_s"]) * int(h.get("ranks", 1))
+
+
+def heap_cost_class(rubber_fraction: float) -> str:
+    """Heaps with sand take the sand's time step, about 7 times shorter than a pure rubber heap's
+    (measured: 1.0e-5 against 7.4e-5 s at the default scale), so their cost per particle is a class."""
+    return "rubber" if rubber_fraction >= 1.0 else "with sand"
+
+
+def project_core_seconds(rows: list[dict]) -> dict:
+    """The heaps' cost in core-seconds from `plan`'s rows: measured where a heap ran (``core_s``),
+    else its particles times the median core-seconds per particle of the measured heaps of its
+    class (`heap_cost_class`), with that ratio's range. Refuses to project a class of which no heap
+    has run (no number from nothing). Returns ``measured_s``, ``projected_s`` and ``per_particle``
+    (class -> (median, min, max, n measured))."""
+    heaps = [r for r in rows if r["kind"] == "heap"]
+    per_particle = {}
+    for cls in sorted({heap_cost_class(r["rubber_fraction"]) for r in heaps}):
+        ratios = [r["core_s"] / r["particles"] for r in heaps
+                  if heap_cost_class(r["rubber_fraction"]) == cls and r["core_s"] is not None]
+        if ratios:
+            per_particle[cls] = (float(np.median(ratios)), min(ratios), max(ratios), len(ratios))
+    missing = [r for r in heaps if r["core_s"] is None and not r["cached"]]
+    unknown = sorted({heap_cost_class(r["rubber_fraction"]) for r in missing} - set(per_particle))
+    if unknown:
+        raise ValueError(f"no measured heap of class {', '.join(unknown)} in the run cache: its cost is not projected")
+    return {"measured_s": sum(r["core_s"] for r in heaps if r["core_s"] is not None),
+            "projected_s": sum(r["particles"] * per_particle[heap_cost_class(r["rubber_fraction"])][0]
+                               for r in missing),
+            "n_measured": sum(r["core_s"] is not None for r in heaps), "n_projected": len(missing),
+            "per_particle": per_particle}
 
 
 # --------------------------------------------------------------------------- power
@@ -1407,6 +1448,18 @@ def main(argv: list[str] | None = None) -> int:
             print(table.to_string())
             totals = df.groupby(["kind", "particles"]).agg(runs=("cached", "size"), cached=("cached", "sum"))
             print("\ntotal distinct runs:\n" + totals.to_string())
+            try:
+                cost = project_core_seconds(p["runs"])
+            except ValueError as err:
+                print(f"\ncost: {err}")
+                return 0
+            print(f"\nheap cost: {cost['n_measured']} heaps measured, {cost['measured_s'] / 3600:.2f} core-hours; "
+                  f"{cost['n_projected']} to run, {cost['projected_s'] / 3600:.2f} core-hours projected "
+                  f"(drops not counted: about a second each)")
+            for cls, (med, lo, hi, n) in cost["per_particle"].items():
+                print(f"  {cls}: {1e3 * med:.1f} core-ms per particle (median of {n}; {1e3 * lo:.1f}-{1e3 * hi:.1f})")
+            print(f"  on 2 cores: {(cost['measured_s'] + cost['projected_s']) / 7200:.2f} hours for every heap, "
+                  f"{cost['projected_s'] / 7200:.2f} for those to run")
             return 0
         if args.command == "power":
             planted = {}

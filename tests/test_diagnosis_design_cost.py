@@ -145,3 +145,27 @@ def test_a_pair_from_the_cache_alone_refuses_missing_runs_and_writes_nothing(roo
                                 "--out", str(tmp_path / "out"), "--cached-only"])
     assert code == 2 and "not in the cache" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def _row(particles, rubber_fraction, core_s, cached=None):
+    return {"stage": "s", "kind": "heap", "particles": particles, "rubber_fraction": rubber_fraction,
+            "core_s": core_s, "cached": core_s is not None if cached is None else cached}
+
+
+def test_the_cost_projection_takes_measured_heaps_and_projects_the_rest_per_class():
+    rows = [_row(6000, 0.0, 300.0), _row(3000, 0.5, 120.0), _row(6000, 1.0, 60.0), _row(10_000, 0.5, None),
+            _row(2000, 1.0, None), {"stage": "s", "kind": "drop", "particles": None, "rubber_fraction": None,
+                                    "core_s": None, "cached": False}]
+    cost = diagnosis_study.project_core_seconds(rows)
+    assert cost["measured_s"] == 480.0 and cost["n_measured"] == 3 and cost["n_projected"] == 2
+    # with sand: 0.05 and 0.04 s per particle, median 0.045; rubber 0.01
+    assert cost["per_particle"]["with sand"][:2] == pytest.approx((0.045, 0.04))
+    assert cost["projected_s"] == pytest.approx(10_000 * 0.045 + 2000 * 0.01)
+    # a recorded failure is cached without a cost: nothing to project, nothing measured
+    assert diagnosis_study.project_core_seconds([_row(6000, 0.0, 300.0), _row(500, 1.0, None, cached=True)])[
+        "projected_s"] == 0.0
+
+
+def test_the_cost_projection_refuses_a_class_with_no_measured_heap():
+    with pytest.raises(ValueError, match="no measured heap of class rubber"):
+        diagnosis_study.project_core_seconds([_row(6000, 0.0, 300.0), _row(6000, 1.0, None)])
