@@ -119,7 +119,7 @@ __all__ = [
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
     "predictive", "Heldout", "heldout_rmse", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
-    "PairFit", "pair_predictions", "fit_pair",
+    "PairFit", "pair_predictions", "fit_pair", "pair_predictive",
 ]
 
 NO_DISCREPANCY = "no significant discrepancy"
@@ -881,6 +881,30 @@ def pair_predictions(surrogates_a: Sequence[Surrogate], design_a: Design, x_a,
     db = np.column_stack([m for m, _ in effects])
     vb = np.column_stack([se for _, se in effects]) ** 2
     return ma[:, None, :] + db[None, :, :], va[:, None, :] + vb[None, :, :]
+
+
+def pair_predictive(surrogates_a: Sequence[Surrogate], design_a: Design, surrogates_b: Sequence[Surrogate],
+                    design_b: Design, measured, measured_sd, new_a: Sequence[Surrogate], new_b: Sequence[Surrogate],
+                    grid_points: int = 201) -> tuple[np.ndarray, np.ndarray]:
+    """The pair's posterior predictive mean and sd (K,) of K new quantities (a proposed measurement).
+
+    The posterior is `fit_pair`'s over both parameters (uniform priors, every measurement held in:
+    ``surrogates_a``, ``surrogates_b`` (N) against ``measured``, ``measured_sd``); ``new_a``, ``new_b``
+    are each candidate's surrogates of the new quantities (K, the same order), from their designs'
+    runs at the new condition. The sd adds both parameters' spread to the surrogates' error, as
+    `predictive` does for one candidate.
+    """
+    y, u = _measured(measured, measured_sd)
+    if len(new_a) != len(new_b):
+        raise ValueError(f"{len(new_a)} and {len(new_b)} surrogates of the new quantities")
+    ga, gb, _, _, dev, weights = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u,
+                                           np.ones(len(y), dtype=bool), grid_points)
+    post = weights * np.exp(-(dev - dev.min()) / 2)
+    post /= post.sum()
+    mean, var = pair_predictions(new_a, design_a, ga, new_b, design_b, gb)
+    m = np.tensordot(post, mean, axes=([0, 1], [0, 1]))
+    v = np.tensordot(post, var + mean**2, axes=([0, 1], [0, 1])) - m**2
+    return m, np.sqrt(np.maximum(v, 0.0))
 
 
 def _profile_interval(grid: np.ndarray, design: Design, profile: np.ndarray, level: float) -> tuple[float, float]:

@@ -31,7 +31,7 @@ from scipy import stats
 from post import config, diagnosis, extensions, measured
 from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
                                   candidate_design, measured_arrays, observable_values, point_groups,
-                                  select_candidates)
+                                  proposal_failures, proposal_items, select_candidates)
 from post.io import write_json
 
 __all__ = ["fit_pair_to_data", "main"]
@@ -61,14 +61,22 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
     settings_of, settings, labels, y, u = arrays.settings_of, arrays.settings, arrays.labels, arrays.y, arrays.u
 
     base = _samples(campaign, tables, e, settings, seeds, runs, "baseline")
-    fits, alone = {}, {}
+    proposals, prop_items = proposal_items(tables, table, settings)
+    fits, alone, new_surrogates, dropped = {}, {}, {}, []
     for name in names:
-        design, point_samples = candidate_design(campaign, tables, e, exts[name], settings, seeds, heap_seeds, runs)
+        design, point_samples = candidate_design(campaign, tables, e, exts[name], settings, seeds, heap_seeds, runs,
+                                                 proposals=proposals)
         surrogates = [diagnosis.fit_surrogate(design.points,
                                               [observable_values(ps, s, m.observable) for ps in point_samples],
                                               log_x=design.log) for s, m in zip(settings_of, ms)]
         fits[name] = (design, surrogates)
         alone[name] = diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds)
+        failed = proposal_failures(design, point_samples, proposals)
+        dropped += [{"setting": s.label, "candidate": name, **why} for s, why in failed.items()]
+        new_surrogates[name] = [None if s in failed else
+                                diagnosis.fit_surrogate(design.points,
+                                                        [observable_values(ps, s, o) for ps in point_samples],
+                                                        log_x=design.log) for s, o in prop_items]
     (design_a, sur_a), (design_b, sur_b) = fits[names[0]], fits[names[1]]
     pair = diagnosis.fit_pair(names, sur_a, design_a, sur_b, design_b, y, u, labels,
                               confidence=thresholds.confidence)
@@ -101,6 +109,9 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
                    "p_value": float(stats.chi2.sf(chi2, len(z))),
                    "measured_chi2_of_dem": float((((np.array([r["dem_mean"] for r in rows]) - y) / u) ** 2).sum())}
 
+    next_measurements = proposal_table(names, fits, alone, new_surrogates, prop_items, y, u,
+                                       table["measurement_noise"])
+
     def one(name):
         r = alone[name]
         return {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
@@ -128,6 +139,8 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
                          for i, m in enumerate(ms)],
         "alone": {n: one(n) for n in names},
         "additivity_checked": checked is not None, "check": checked,
+        # what would test the pair: its prediction of each proposed measurement against the simpler models
+        "next_measurements": next_measurements, "proposals_failed": dropped,
         "min_heldout_gain": thresholds.min_heldout_gain,
         "n_dem_runs": campaign.new_runs, "heap_amount": dscale["heap_amount"],
         "measurement_noise": {k: float(v) for k, v in table["measurement_noise"].items()},
@@ -137,6 +150,37 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
     (outdir / "pair.md").write_text(report(out))
     write_json(out, outdir / "pair.json")
     return out
+
+
+def proposal_table(names, fits, alone, new_surrogates, prop_items, y, u, noise: dict) -> list[dict]:
+    """Each proposed measurement both candidates could simulate: the pair's posterior predictive
+    (`diagnosis.pair_predictive`), each candidate's alone (`diagnosis.predictive`) and the baseline's
+    (both surrogates at their baselines), and how far the pair lies from each of the three in units of
+    the combined noise (the measurement's stated noise and both predictions' sds). Ranked by the
+    smallest of the three: a measurement that would tell the pair from every simpler model first."""
+    (design_a, sur_a), (design_b, sur_b) = fits[names[0]], fits[names[1]]
+    usable = [i for i in range(len(prop_items)) if all(new_surrogates[n][i] is not None for n in names)]
+    if not usable:
+        return []
+    new_a = [new_surrogates[names[0]][i] for i in usable]
+    new_b = [new_surrogates[names[1]][i] for i in usable]
+    pair_m, pair_sd = diagnosis.pair_predictive(sur_a, design_a, sur_b, design_b, y, u, new_a, new_b)
+    base_m, base_v = diagnosis.pair_predictions(new_a, design_a, [design_a.baseline], new_b, design_b,
+                                                [design_b.baseline])
+    others = {"baseline": (base_m[0, 0], np.sqrt(base_v[0, 0]))}
+    for n, new in ((names[0], new_a), (names[1], new_b)):
+        others[f"{n} alone"] = diagnosis.predictive(new, alone[n].fit)
+    rows = []
+    for k, i in enumerate(usable):
+        s, o = prop_items[i]
+        e = float(noise[o])
+        row = {"setting": s.label, "observable": o, "noise": e, "pair": float(pair_m[k]), "pair_sd": float(pair_sd[k]),
+               "predictions": {n: float(m[k]) for n, (m, _) in others.items()},
+               "separation_in_noise": {n: float(abs(pair_m[k] - m[k]) / math.sqrt(e**2 + pair_sd[k] ** 2 + sd[k] ** 2))
+                                       for n, (m, sd) in others.items()}}
+        row["least_separation"] = min(row["separation_in_noise"].values())
+        rows.append(row)
+    return sorted(rows, key=lambda r: -r["least_separation"])
 
 
 def report(d: dict) -> str:
@@ -171,6 +215,19 @@ def report(d: dict) -> str:
                          f"{r['additive']:.4g} +- {r['additive_sd']:.2g}, z {r['z']:+.2f}")
     else:
         lines += ["", "Additivity not checked (run with --check): the pair's prediction rests on it."]
+    nxt = d.get("next_measurements") or []
+    if nxt:
+        lines += ["", "What would test the pair: its prediction of each proposed measurement, and its distance "
+                      "from each simpler model in units of the combined noise (best first).", "",
+                  "| proposed | pair | " + " | ".join(nxt[0]["predictions"]) + " | least separation |",
+                  "|---|---|" + "---|" * len(nxt[0]["predictions"]) + "---|"]
+        for r in nxt:
+            lines.append(f"| {r['observable']} at {r['setting']} | {r['pair']:.4g} +- {r['pair_sd']:.2g} | "
+                         + " | ".join(f"{v:.4g} ({r['separation_in_noise'][n]:.2f})" for n, v in r["predictions"].items())
+                         + f" | {r['least_separation']:.2f} |")
+    for f in d.get("proposals_failed", []):
+        lines += ["", f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
+                      f"{f['runs']} design runs: {f['reason']}."]
     lines += ["", f"DEM runs: {d['n_dem_runs']} new.", ""]
     return "\n".join(lines)
 

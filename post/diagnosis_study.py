@@ -551,6 +551,20 @@ def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting
     return [s for s in out if s not in measured_settings]
 
 
+#: What a proposed measurement would read: the laboratory's observables, as a dataset has them.
+PROPOSED_OBSERVABLES = ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")
+
+
+def proposal_items(tables: dict, table: dict, settings: list[Setting]) -> tuple[list[Setting], list[tuple]]:
+    """The proposed settings (`_proposal_settings`) and their (setting, observable) items that have a
+    stated measurement noise (decks/diagnosis.yaml), in order."""
+    proposals = _proposal_settings(tables, table, set(settings))
+    sand = tables["segregation"]["sand_material"]
+    items = [(s, o) for s in proposals for o in observables_of(s, sand)
+             if o in table["measurement_noise"] and o in PROPOSED_OBSERVABLES]
+    return proposals, items
+
+
 def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
              workers: int = 1, figures: bool = True, candidates: list[str] | None = None,
              cached_only: bool = False, design_heap_seeds: int | None = None) -> dict:
@@ -575,10 +589,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     ms = data.measurements
     arrays = measured_arrays(data)
     settings_of, settings, labels, y, u = arrays.settings_of, arrays.settings, arrays.labels, arrays.y, arrays.u
-    proposals = _proposal_settings(tables, table, set(settings))
-    sand = tables["segregation"]["sand_material"]
-    prop_items = [(s, o) for s in proposals for o in observables_of(s, sand) if o in table["measurement_noise"]
-                  and o in ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")]
+    proposals, prop_items = proposal_items(tables, table, settings)
 
     # 1. the baseline at every measured condition (and at the proposed ones, whose runs may fail)
     base_samples = _samples(campaign, tables, e, settings, seeds, runs, "baseline")

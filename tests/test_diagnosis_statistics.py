@@ -575,3 +575,32 @@ def test_a_second_candidate_that_moves_nothing_adds_no_decisive_evidence(thresho
         gains.append(pair.log10_marginal - alone.evidence.log10_marginal)
     assert covered >= 16
     assert 0.0 <= min(gains) and max(gains) < thresholds.decisive_log10_bayes / 2, gains
+
+
+def test_the_pairs_prediction_of_a_new_condition_covers_its_truth(thresholds):
+    """A measurement not yet made (two quantities at compositions the data lack): the pair fitted
+    to the data predicts it, each candidate's surrogate of it from its own design runs (sharing the
+    baseline's runs there). Over 20 planted pairs the truth lies within 1.96 predictive sds at least
+    16 times per quantity (P(fewer) = 0.003 at the nominal 95 %), and the prediction lies nearer the
+    truth than the baseline's expected value does."""
+    rng = np.random.default_rng(23)
+    new = (("angle", 0.2), ("Cs", 0.6))
+    truth_new = expected(new) + (expected(new, A, 0.6) - expected(new)) + (expected(new, B, 1500.0) - expected(new))
+    inside, nearer = np.zeros(len(new), dtype=int), np.zeros(len(new), dtype=int)
+    for _ in range(20):
+        y, u, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.6, 1500.0)
+        base_new = simulate(rng, new)
+        _, new_a = surrogates_of(rng, A, new, baseline_samples=base_new)
+        _, new_b = surrogates_of(rng, B, new, baseline_samples=base_new)
+        m, sd = dg.pair_predictive(sur_a, design_a, sur_b, design_b, y, u, new_a, new_b, grid_points=121)
+        inside += np.abs(m - truth_new) <= 1.96 * sd
+        nearer += np.abs(m - truth_new) < np.abs(expected(new) - truth_new)
+    print(f"\ntruth within 1.96 sd: {inside.tolist()} of 20; nearer than the baseline: {nearer.tolist()}")
+    assert (inside >= 16).all() and (nearer >= 18).all(), (inside, nearer)
+
+
+def test_the_pairs_prediction_refuses_mismatched_new_quantities():
+    rng = np.random.default_rng(3)
+    y, u, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.6, 1500.0)
+    with pytest.raises(ValueError, match="surrogates of the new quantities"):
+        dg.pair_predictive(sur_a, design_a, sur_b, design_b, y, u, sur_a[:2], sur_b[:3])
