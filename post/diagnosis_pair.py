@@ -140,7 +140,8 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
         "alone": {n: one(n) for n in names},
         "additivity_checked": checked is not None, "check": checked,
         # what would test the pair: its prediction of each proposed measurement against the simpler models
-        "next_measurements": next_measurements, "proposals_failed": dropped,
+        "next_measurements": next_measurements, "next_settings": combined_by_setting(next_measurements),
+        "proposals_failed": dropped,
         "min_heldout_gain": thresholds.min_heldout_gain,
         "n_dem_runs": campaign.new_runs, "heap_amount": dscale["heap_amount"],
         "measurement_noise": {k: float(v) for k, v in table["measurement_noise"].items()},
@@ -181,6 +182,22 @@ def proposal_table(names, fits, alone, new_surrogates, prop_items, y, u, noise: 
         row["least_separation"] = min(row["separation_in_noise"].values())
         rows.append(row)
     return sorted(rows, key=lambda r: -r["least_separation"])
+
+
+def combined_by_setting(rows: list[dict]) -> list[dict]:
+    """One proposed setting (one heap, one drop) gives all its observables at once: per setting, the
+    root sum of squares of each observable's separation from each simpler model (`proposal_table`'s
+    rows), and the least of them, best first. It treats the observables' prediction errors as
+    independent, which they are not quite (they share the fitted parameters): an approximation."""
+    by: dict[str, dict[str, float]] = {}
+    for r in rows:
+        acc = by.setdefault(r["setting"], {})
+        for n, v in r["separation_in_noise"].items():
+            acc[n] = acc.get(n, 0.0) + v**2
+    out = [{"setting": k, "observables": [r["observable"] for r in rows if r["setting"] == k],
+            "separation_in_noise": {n: math.sqrt(v) for n, v in acc.items()},
+            "least_separation": math.sqrt(min(acc.values()))} for k, acc in by.items()]
+    return sorted(out, key=lambda r: -r["least_separation"])
 
 
 def report(d: dict) -> str:
@@ -225,6 +242,12 @@ def report(d: dict) -> str:
             lines.append(f"| {r['observable']} at {r['setting']} | {r['pair']:.4g} +- {r['pair_sd']:.2g} | "
                          + " | ".join(f"{v:.4g} ({r['separation_in_noise'][n]:.2f})" for n, v in r["predictions"].items())
                          + f" | {r['least_separation']:.2f} |")
+        lines += ["", "Per setting, its observables together (root sum of squares; their errors taken as "
+                      "independent, an approximation):", ""]
+        for r in d["next_settings"]:
+            lines.append(f"- {r['setting']} ({', '.join(r['observables'])}): "
+                         + ", ".join(f"{n} {v:.2f}" for n, v in r["separation_in_noise"].items())
+                         + f"; least {r['least_separation']:.2f}")
     for f in d.get("proposals_failed", []):
         lines += ["", f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
                       f"{f['runs']} design runs: {f['reason']}."]

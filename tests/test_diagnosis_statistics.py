@@ -604,3 +604,16 @@ def test_the_pairs_prediction_refuses_mismatched_new_quantities():
     y, u, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.6, 1500.0)
     with pytest.raises(ValueError, match="surrogates of the new quantities"):
         dg.pair_predictive(sur_a, design_a, sur_b, design_b, y, u, sur_a[:2], sur_b[:3])
+
+
+def test_a_proposed_settings_observables_combine_by_root_sum_of_squares():
+    from post.diagnosis_pair import combined_by_setting
+
+    rows = [{"setting": "heap 0.75", "observable": "angle", "separation_in_noise": {"base": 3.0, "a": 0.0}},
+            {"setting": "heap 0.75", "observable": "circle", "separation_in_noise": {"base": 4.0, "a": 1.0}},
+            {"setting": "drop", "observable": "rebound", "separation_in_noise": {"base": 2.0, "a": 2.0}}]
+    out = combined_by_setting(rows)
+    # the drop tells the pair from both by 2; the heap from the baseline by 5 but from "a" by 1 only
+    assert [r["setting"] for r in out] == ["drop", "heap 0.75"]
+    assert out[1]["separation_in_noise"] == pytest.approx({"base": 5.0, "a": 1.0})
+    assert out[1]["least_separation"] == pytest.approx(1.0) and out[1]["observables"] == ["angle", "circle"]
