@@ -1243,8 +1243,8 @@ def plot_proposals(d: dict, path: Path) -> None:
 
     nm = d["next_measurement"] or {}
     rows = nm.get("ranking", [])
-    dropped = sorted({f"{f['setting']} ({f['candidate']}: {f['reason'].split(': ')[-1]})"
-                      for f in nm.get("dropped", [])})
+    dropped = sorted({f"{f['setting']} ({f['candidate']} at {', '.join(f'{v:.3g}' for v in f['values'])}: "
+                      f"{f['reason'].split(': ')[-1]})" for f in nm.get("dropped", [])})
     fig, ax = plt.subplots(figsize=(7.0, 1.2 + 0.32 * max(len(rows), 3) + 0.2 * len(dropped)))
     if rows:
         y = np.arange(len(rows))[::-1]
@@ -1260,7 +1260,9 @@ def plot_proposals(d: dict, path: Path) -> None:
         ax.set_axis_off()
         title = f"{d['dataset']}: no proposal ranked ({nm.get('reason', 'no candidate')})"
     if dropped:
-        title += "\ndropped (runs failed): " + "; ".join(dropped)
+        import textwrap
+
+        title += "\n" + "\n".join(textwrap.wrap("dropped (runs failed): " + "; ".join(dropped), 90))
     ax.set_title(title, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
