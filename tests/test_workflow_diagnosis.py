@@ -260,7 +260,7 @@ JAMMING_OUTLET = 0.0035
 def test_a_proposed_heap_that_jams_is_dropped_from_the_ranking_not_the_diagnosis(diagnosed, tmp_path):
     """The planted drop dataset again, with the pure rubber heap proposed through a funnel that
     jams: the diagnosis still names the planted cause, the jammed proposal is left out of the
-    ranking for each compared candidate with its reason, and the failures are recorded (not as
+    ranking (the candidate against the baseline) with its reason, and the failures are recorded (not as
     results), so a cached-only call reuses them and a strict run of the same deck still raises."""
     work, (planted, _, measured), _ = diagnosed
     fresh = copy_project(tmp_path / "fresh")
@@ -276,15 +276,16 @@ def test_a_proposed_heap_that_jams_is_dropped_from_the_ranking_not_the_diagnosis
         (fresh / name).write_text(yaml.safe_dump(table, sort_keys=False))
     calib = fresh / "results" / "smoke" / "restitution" / "calibration"
     csvs = [str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv")]
-    pair = ["speed_dependent_restitution", "pp_restitution"]
+    # one candidate (15 jammed heaps, not 27 with a second): ranked against the baseline
+    pair = ["speed_dependent_restitution", "baseline"]
     d = diagnosis_study.diagnose(fresh, "smoke", measured, csvs, runs, tmp_path / "out", workers=2,
-                                 figures=False, candidates=pair)
+                                 figures=False, candidates=pair[:1])
     assert d["named_cause"] == planted["named_cause"] == "speed_dependent_restitution"
     assert d["parameter"] == planted["parameter"]          # the drops' runs are the planted diagnosis's
     nm = d["next_measurement"]
     assert nm["between"] == pair and nm["setting"].startswith("drop")
     assert all(r["setting"].startswith("drop") for r in nm["ranking"])
-    assert {f["candidate"] for f in nm["dropped"]} == set(pair) and nm["dropped"] == d["proposals_failed"]
+    assert {f["candidate"] for f in nm["dropped"]} == set(pair[:1]) and nm["dropped"] == d["proposals_failed"]
     for f in nm["dropped"]:
         assert f["setting"] == "heap rubber_fraction 1" and f["runs_failed"] == f["runs"] > 0
         assert "left in the funnel" in f["reason"]
@@ -292,7 +293,7 @@ def test_a_proposed_heap_that_jams_is_dropped_from_the_ranking_not_the_diagnosis
     failed = list((runs / "heaps").glob(f"*/{diagnosis_study.FAILED}"))
     assert failed and not any((f.parent / "observables.json").exists() for f in failed)
     again = diagnosis_study.diagnose(fresh, "smoke", measured, csvs, runs, tmp_path / "again", figures=False,
-                                     candidates=pair, cached_only=True)
+                                     candidates=pair[:1], cached_only=True)
     assert again["n_dem_runs"] == 0 and again["next_measurement"] == nm
     # the record never stands for a run where one is needed: a strict run of the deck runs and raises
     tables = diagnosis_study.config.load_tables(fresh, "smoke")
