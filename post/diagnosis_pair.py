@@ -30,8 +30,8 @@ from scipy import stats
 
 from post import config, diagnosis, extensions, measured
 from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
-                                  candidate_design, measured_arrays, observable_values, point_groups,
-                                  proposal_failures, proposal_items, select_candidates)
+                                  candidate_design, dropped_proposal_line, measured_arrays, observable_values,
+                                  point_groups, proposal_failures, proposal_items, select_candidates)
 from post.io import write_json
 
 __all__ = ["fit_pair_to_data", "main"]
@@ -249,8 +249,7 @@ def report(d: dict) -> str:
                          + ", ".join(f"{n} {v:.2f}" for n, v in r["separation_in_noise"].items())
                          + f"; least {r['least_separation']:.2f}")
     for f in d.get("proposals_failed", []):
-        lines += ["", f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
-                      f"{f['runs']} design runs: {f['reason']}."]
+        lines += ["", dropped_proposal_line(f)]
     lines += ["", f"DEM runs: {d['n_dem_runs']} new.", ""]
     return "\n".join(lines)
 

@@ -1100,6 +1100,13 @@ def _short(row: dict) -> str:
                                             for v in row["conditions"].values()])
 
 
+def dropped_proposal_line(f: dict) -> str:
+    """One `proposal_failures` entry (with its candidate) as a report's sentence."""
+    at = ", ".join(f"{v:.4g}" for v in f["values"])
+    return (f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
+            f"{f['runs']} design runs (at {at}): {f['reason']}.")
+
+
 def proposal_verdict(separation: float, heaps_proposed: bool, min_noise_units: float) -> tuple[bool, str | None]:
     """Whether the best proposed measurement separates the two leading candidates by at least
     ``min_noise_units`` units of its noise (decks/diagnosis.yaml; a proposal below that would not
@@ -1165,9 +1172,7 @@ def report(d: dict) -> str:
     elif nm:
         lines += ["", f"Next measurement: none ({nm['reason']})."]
     for f in d.get("proposals_failed", []):
-        at = ", ".join(f"{v:.4g}" for v in f["values"])
-        lines += ["", f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
-                      f"{f['runs']} design runs (at {at}): {f['reason']}."]
+        lines += ["", dropped_proposal_line(f)]
     amount = {"solid_volume": "; a candidate that changes the sizes keeps that heap's solid volume",
               "particle_count": "; a candidate that changes the sizes keeps that count"}[d["heap_amount"]]
     lines += ["", f"DEM runs: {d['n_dem_runs']} new, {d['n_runs_used']} used ({d['particles']} particles per heap "
