@@ -9,6 +9,7 @@
 # | min_heldout_gain     | 1.5   | name_cause               | held-out rms(z) of baseline / of the fitted model  |
 # | confidence           | 0.95  | fit_parameter            | level of the fitted parameter's interval           |
 # | min_noise_units      | 1     | moves, next_measurement  | a change that counts: units of the combined noise  |
+# | max_prior_sd_ratio   | 0.7   | name_cause (testable)    | the others must halve the prior's variance         |
 
 # One chi-square test per dataset: an adequate baseline is sent on to the candidates 1 time in
 # 100. Strict because what follows names a physical cause; the candidate step then guards again
@@ -41,6 +42,14 @@ confidence: 0.95
 # holding that setting out leaves nothing to predict), and a proposed measurement is recommended
 # only if it separates the two leading candidates by at least that much (else it would not decide).
 min_noise_units: 1.0
+
+# A candidate is testable only where its fit to the other conditions says something about its
+# parameter: held out, a condition it moves must be predicted from a posterior whose sd is at most
+# 0.7 of the prior's (uniform over the range: sd = range / sqrt(12)), i.e. a posterior variance at
+# most half the prior's: the other conditions carry at least as much information as the range
+# itself. Otherwise the prediction is the prior's, and how good it looks depends on the range
+# chosen, not on the data (a range narrowed around the truth would pass, a wide one fail).
+max_prior_sd_ratio: 0.7
 
 # Standard uncertainty of one instrument reading, per observable, in the observable's base unit
 # (m, deg, 1): the noise `synthesize` adds to a synthetic measured mean, and the expected

@@ -13,6 +13,10 @@ funnel:
     - {top_diameter: 0.090, height: 0.060}
   bands_per_cone: 4
   segments: 48
+# A heap of more particles (of the size set below) than this: the top cone is extended along its own
+# slope until the funnel's volume grows in proportion (the finite-size series' 24,000-particle heaps);
+# outlet, outlet height and lower cone stay, so the discharge and the fall to the base are the same.
+funnel_capacity_particles: 12000
 
 heap:
   particle_diameters: [1.54e-3, 1.655e-3, 1.77e-3, 1.885e-3, 2.0e-3]   # m, equal numbers per size

@@ -112,10 +112,11 @@ from scipy.special import logsumexp
 from post.tables import TableError, load_table
 
 __all__ = [
-    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "size_artefact",
+    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "MISSPECIFIED", "NOT_TESTABLE",
+    "NOT_PREDICTED", "RULES", "size_artefact", "likelihood", "Likelihood", "moves", "verdict_of",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
-    "Design", "design_points", "Surrogate", "fit_surrogate",
+    "Design", "design_points", "Surrogate", "fit_surrogate", "PooledCorrelation", "pooled_correlation",
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
     "predictive", "Heldout", "heldout_rmse", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
@@ -129,6 +130,12 @@ NOT_SEPARATED = "candidates not separated"
 #: artefact of the diagnosis scale, not missing physics (post.diagnosis_study).
 SIZE_ARTEFACT = "discrepancy not significant at the larger heaps (finite heap size)"
 NAMED = "decisive evidence and better held-out predictions"
+#: The leading candidate is itself rejected by the gate the baseline failed: no candidate fits.
+MISSPECIFIED = "the best candidate does not fit either"
+#: The leading candidate moves no condition the others inform: its held-out prediction would be its prior's.
+NOT_TESTABLE = "consistent but not testable with these data"
+#: The leading candidate's fit to the other conditions mispredicts a held-out one, or gains too little.
+NOT_PREDICTED = "held-out conditions not predicted"
 
 
 def size_artefact(p_value: float, p_value_large: float, shifts: Sequence[dict], discrepancy_p: float) -> bool:
@@ -147,6 +154,8 @@ def size_artefact(p_value: float, p_value_large: float, shifts: Sequence[dict], 
 
 #: Grid of the profile and of the evidence integral: 0.05 % of the range per step.
 GRID_POINTS = 2001
+#: Grid of the leave-one-condition-out fits, whose posteriors only predict (0.25 % of the range per step).
+CV_GRID_POINTS = 401
 
 
 # --------------------------------------------------------------------------- thresholds
@@ -162,6 +171,7 @@ class Thresholds:
     min_heldout_gain: float
     confidence: float
     min_noise_units: float
+    max_prior_sd_ratio: float
 
     @property
     def delta_chi2(self) -> float:
@@ -230,12 +240,15 @@ def _measured(values, sd) -> tuple[np.ndarray, np.ndarray]:
     return y, u
 
 
-def residuals(measured_values, measured_sd, sim_samples_per_measurement: Sequence, *, flag_z: float) -> Residuals:
+def residuals(measured_values, measured_sd, sim_samples_per_measurement: Sequence, *, flag_z: float,
+              correlation=None) -> Residuals:
     """Standardised residuals of the baseline and their chi-square.
 
     ``measured_values``, ``measured_sd``: (N,) values and standard uncertainties (same unit);
     ``sim_samples_per_measurement``: N one-dimensional arrays, the baseline's per-seed values at each
-    measurement's conditions (lengths may differ); ``flag_z``: Thresholds.flag_z. Raises
+    measurement's conditions (lengths may differ); ``flag_z``: Thresholds.flag_z; ``correlation``
+    (N, N): of the simulated means' errors (observables of the same heaps; None: independent), which
+    makes ``chi2`` the joint r' (U + S)^-1 r (each z stays the measurement's own). Raises
     ``ValueError`` on a measurement simulated with fewer than 2 seeds (a spread from one heap is no
     spread), on NaN, and on non-positive uncertainties.
     """
@@ -254,7 +267,13 @@ def residuals(measured_values, measured_sd, sim_samples_per_measurement: Sequenc
     se = sd / np.sqrt(n)
     combined = np.sqrt(u**2 + se**2)
     z = (mean - y) / combined
-    chi2 = float(z @ z)
+    if correlation is None:
+        chi2 = float(z @ z)
+    else:   # the joint chi-square: observables of one heap share its seed noise
+        rho = _check_correlation(correlation, len(y))
+        cov = np.diag(u**2) + rho * np.outer(se, se)
+        r = mean - y
+        chi2 = float(r @ np.linalg.solve(cov, r))
     dof = len(y)
     order = np.argsort(-np.abs(z), kind="stable")
     flagged = tuple(Discrepancy(int(i), float(mean[i] - y[i]), float(z[i]), int(np.sign(z[i])))
@@ -432,7 +451,70 @@ def fit_surrogate(x_design, samples_per_point: Sequence, *, degree: int = 2, log
                      pooled_sd=math.sqrt(residual_var), dof=dof, lack_of_fit_p=lof_p)
 
 
-# --------------------------------------------------------------------------- 2c. fit
+@dataclass(frozen=True)
+class PooledCorrelation:
+    """The correlation (N, N) of the surrogates' errors, and how each group of it was estimated.
+
+    ``notes``: one line per setting with more than one measurement: the measurements, the residual
+    degrees of freedom and whether the estimate was used or the group fell back to independence."""
+
+    matrix: np.ndarray
+    notes: tuple[str, ...]
+
+
+def pooled_correlation(x_design, values_per_measurement: Sequence[Sequence], surrogates: Sequence[Surrogate],
+                       labels: Sequence[Hashable]) -> PooledCorrelation:
+    """Correlation of the surrogates' errors, from the design's replicate runs.
+
+    Measurements with the same label (one simulation setting: observables of the same heaps) share
+    their runs' seed noise, so their surrogates' errors correlate as those runs do: the estimator is
+    the pooled residual cross-product, sum over every run of r_i r_j / (runs - coefficients), r the
+    run's value minus its surrogate's mean at its design point (the same residuals whose squares
+    give each surrogate's ``pooled_sd``), divided by the two pooled sds. ``values_per_measurement``:
+    N lists of per-point per-seed arrays, in the same seed order within a setting (as the design
+    runs them). Measurements of different settings are independent (different runs). A group falls
+    back to independence, said in ``notes``, when its runs do not pair up (different seed counts),
+    when it has fewer residual degrees of freedom than measurements + 1 (no positive-definite
+    estimate), or when the estimate is not positive definite."""
+    x = np.asarray(x_design, dtype=float)
+    n = len(surrogates)
+    rho = np.eye(n)
+    notes = []
+    groups: dict = {}
+    for i, label in enumerate(labels):
+        groups.setdefault(label, []).append(i)
+    for label, idx in groups.items():
+        if len(idx) < 2:
+            continue
+        shapes = {tuple(len(np.ravel(v)) for v in values_per_measurement[i]) for i in idx}
+        if len(shapes) != 1:
+            notes.append(f"{label}: runs do not pair up across its measurements: independent")
+            continue
+        res = []
+        for i in idx:
+            mean, _ = surrogates[i].predict(x)
+            res.append(np.concatenate([np.ravel(v) - m for v, m in zip(values_per_measurement[i], mean)]))
+        r = np.array(res)
+        dof = r.shape[1] - (surrogates[idx[0]].degree + 1)
+        if dof < len(idx) + 1:
+            notes.append(f"{label}: {dof} residual degrees of freedom for {len(idx)} measurements: independent")
+            continue
+        c = r @ r.T / dof
+        sd = np.sqrt(np.diag(c))
+        if (sd <= 0).any():
+            notes.append(f"{label}: a measurement without seed spread: independent")
+            continue
+        block = c / np.outer(sd, sd)
+        if np.linalg.eigvalsh(block).min() <= 1e-9:
+            notes.append(f"{label}: the estimate is not positive definite: independent")
+            continue
+        rho[np.ix_(idx, idx)] = block
+        notes.append(f"{label}: pooled from {r.shape[1]} runs, {dof} degrees of freedom; "
+                     + ", ".join(f"rho({a},{b}) = {block[a, b]:+.2f}" for a in range(len(idx)) for b in range(a + 1, len(idx))))
+    return PooledCorrelation(matrix=rho, notes=tuple(notes))
+
+
+# --------------------------------------------------------------------------- 2c. likelihood
 
 
 def held_in_by_condition(conditions: Sequence[Hashable], held_out: Sequence[Hashable]) -> np.ndarray:
@@ -458,11 +540,112 @@ def _grid_predictions(surrogates: Sequence[Surrogate], x) -> tuple[np.ndarray, n
     return np.column_stack([m for m, _ in out]), np.column_stack([se for _, se in out]) ** 2
 
 
-def _chi2(mean, var, y, u, mask) -> np.ndarray:
-    """(k,) chi2 of the masked measurements at each row of ``mean``/``var`` (k, N): -2 ln L without
-    the Gaussian normalisation (why: module docstring, item 2)."""
-    v = var[:, mask] + u[mask] ** 2
-    return ((mean[:, mask] - y[mask]) ** 2 / v).sum(axis=1)
+#: Model discrepancy, in units of each measurement's standard uncertainty: tau = 0 (none) and a
+#: log-spaced grid up to 100 noise units (the paper's circle is 7 noise units off the baseline).
+TAU_GRID = np.concatenate([[0.0], np.geomspace(0.05, 100.0, 96)])
+_LN2PI = math.log(2.0 * math.pi)
+
+
+def correlation_identity(n: int) -> np.ndarray:
+    """The (n, n) correlation of independent surrogate errors (no shared heaps)."""
+    return np.eye(n)
+
+
+@dataclass(frozen=True)
+class _Checked:
+    """A correlation matrix already validated (`_check_correlation`), passed on within one assessment."""
+
+    matrix: np.ndarray
+
+
+def _check_correlation(correlation, n: int) -> np.ndarray:
+    if correlation is None:
+        return np.eye(n)
+    r = np.asarray(correlation, dtype=float)
+    if r.shape != (n, n) or not np.allclose(r, r.T) or not np.allclose(np.diag(r), 1.0):
+        raise ValueError(f"the surrogates' correlation must be a symmetric ({n}, {n}) matrix with unit diagonal")
+    if np.linalg.eigvalsh(r).min() < -1e-9:
+        raise ValueError("the surrogates' correlation matrix is not positive semi-definite")
+    return r
+
+
+@dataclass(frozen=True)
+class Likelihood:
+    """The Gaussian likelihood of the held-in measurements at every grid point (`likelihood`).
+
+    The model of measurement i at parameter x: y_i = f_i(x) + e_i + d_i, f_i the surrogate's mean,
+    e ~ N(0, U + S(x)) with U = diag(u**2) the measurements' variance and S(x) the surrogates'
+    prediction covariance (S_ij = rho_ij se_i(x) se_j(x): quantities read off the same heaps share
+    the seed noise of the design, with the pooled correlation rho; others are independent), and d a
+    model discrepancy d ~ N(0, tau**2 U), tau in noise units (none: tau = 0). Whitened by U, the
+    covariance is (1 + tau**2) I + B(x); with B's eigenvalues ``lam`` (K, n) and the squared
+    projections ``w`` (K, n) of the whitened residual on its eigenvectors, -2 ln L (normalisation
+    included: ln det and 2 pi) at any tau is a sum (`dev`). ``n`` measurements held in.
+    """
+
+    lam: np.ndarray
+    w: np.ndarray
+    const: float
+    n: int
+
+    def dev(self, tau, rows=slice(None)) -> np.ndarray:
+        """(K', T) -2 ln L at the grid points ``rows`` and each discrepancy in ``tau`` (noise units)."""
+        lam, w = self.lam[rows], self.w[rows]
+        a = 1.0 + np.atleast_1d(np.asarray(tau, dtype=float)) ** 2
+        if lam.size * len(a) <= 2_000_000:
+            d = lam[:, None, :] + a[None, :, None]
+            return (w[:, None, :] / d).sum(axis=-1) + np.log(d).sum(axis=-1) + self.const
+        out = np.empty((len(lam), len(a)))
+        for t, a_t in enumerate(a):   # one discrepancy at a time: memory K x n, not K x T x n
+            d = lam + a_t
+            out[:, t] = (w / d).sum(axis=-1) + np.log(d).sum(axis=-1) + self.const
+        return out
+
+    @property
+    def quad0(self) -> np.ndarray:
+        """(K,) the generalised chi-square r' (U + S)^-1 r without discrepancy."""
+        return (self.w / (self.lam + 1.0)).sum(axis=-1)
+
+    @property
+    def dev0(self) -> np.ndarray:
+        """(K,) -2 ln L without discrepancy."""
+        return self.dev(0.0)[:, 0]
+
+
+def likelihood(mean, var, y, u, mask, correlation=None) -> Likelihood:
+    """`Likelihood` of predictions ``mean``, ``var`` (K, N) against ``y``, ``u`` (N,) over ``mask``."""
+    return _likelihood(mean, var, y, u, mask, _check_correlation(correlation, len(y)))
+
+
+def _likelihood(mean, var, y, u, mask, rho_all: np.ndarray) -> Likelihood:
+    idx = np.flatnonzero(mask)
+    r = (mean[:, idx] - y[idx]) / u[idx]
+    se = np.sqrt(np.maximum(var[:, idx], 0.0)) / u[idx]
+    rho = rho_all[np.ix_(idx, idx)]
+    const = 2.0 * float(np.log(u[idx]).sum()) + len(idx) * _LN2PI
+    if not (rho - np.diag(np.diag(rho))).any():   # independent errors: B is diagonal
+        return Likelihood(lam=se**2, w=r**2, const=const, n=len(idx))
+    b = rho[None, :, :] * se[:, :, None] * se[:, None, :]
+    lam, q = np.linalg.eigh(b)
+    w = np.einsum("gki,gk->gi", q, r) ** 2
+    return Likelihood(lam=np.maximum(lam, 0.0), w=w, const=const, n=len(idx))
+
+
+#: Every how many grid points the discrepancy is chosen on (its marginal likelihood is smooth in x).
+TAU_STRIDE = 10
+
+
+def _best_tau(lik: Likelihood, weights: np.ndarray) -> tuple[float, float]:
+    """The discrepancy (in `TAU_GRID`) of largest marginal likelihood integral L(x, tau) pi(x) dx,
+    chosen on every `TAU_STRIDE`-th grid point (prior weights summed onto them); (tau, ln marginal
+    there)."""
+    k = len(weights)
+    rows = np.arange(0, k, TAU_STRIDE)
+    coarse = np.add.reduceat(weights, rows)
+    keep = coarse > 0
+    log_m = logsumexp(-lik.dev(TAU_GRID, rows[keep]) / 2 + np.log(coarse[keep])[:, None], axis=0)
+    t = int(np.argmax(log_m))
+    return float(TAU_GRID[t]), float(log_m[t])
 
 
 def _check_fit_inputs(surrogates, measured, measured_sd, held_in) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -485,16 +668,26 @@ def _prior_weights(design: Design, grid: np.ndarray) -> np.ndarray:
     return w / (s[-1] - s[0])
 
 
+def _log(w: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore"):
+        return np.log(w)
+
+
 @dataclass(frozen=True)
 class ParameterFit:
-    """A candidate's parameter fitted to the held-in measurements.
+    """A candidate's parameter fitted to the held-in measurements (`fit_parameter`).
 
-    ``best`` minimises chi2; [``low``, ``high``] is the ``confidence`` interval (chi2 within
+    ``tau``: the model discrepancy in noise units that maximises the candidate's marginal likelihood
+    (0 when the candidate fits the data as they scatter); the interval is the profile's at that
+    discrepancy, so a candidate that fits badly gets a wider interval, not a false precision.
+    ``best`` minimises -2 ln L; [``low``, ``high``] is the ``confidence`` interval (-2 ln L within
     ``delta_chi2`` of its minimum, ends interpolated between grid points). ``kind``: ``two-sided``,
-    ``lower bound`` (the interval reaches the range's top: the data say only x >= low), ``upper bound``,
-    or ``unconstrained`` (the whole range). ``connected`` False: the accepted set has gaps (several
-    minima) and low/high is its hull. ``chi2_min`` with ``dof`` = held-in - 1 and ``p_value``: how
-    well the fitted candidate reproduces the held-in data. ``grid``, ``profile`` (G,) the chi2 profile.
+    ``lower bound`` (the interval reaches the range's top), ``upper bound``, or ``unconstrained``.
+    ``connected`` False: the accepted set has gaps and low/high is its hull. ``chi2_min``: the
+    generalised chi-square (r' (U + S)^-1 r, no discrepancy) at the best fit without discrepancy,
+    with ``dof`` = held-in - 1 and ``p_value``: whether the candidate itself fits (``rejected`` when
+    below ``discrepancy_p``, the gate the baseline is judged by). ``grid``, ``profile`` (G,):
+    -2 Delta ln L at ``tau``; ``posterior`` (G,) the grid's weights under L(x, tau) pi(x).
     """
 
     best: float
@@ -507,10 +700,36 @@ class ParameterFit:
     chi2_min: float
     dof: int
     p_value: float
+    rejected: bool
+    tau: float
     held_in: np.ndarray
     grid: np.ndarray
     profile: np.ndarray
+    posterior: np.ndarray
     design: Design
+
+
+@dataclass(frozen=True)
+class Evidence:
+    """Bayes factor of a candidate (uniform prior over its range) against the baseline.
+
+    Both at the candidate's fitted discrepancy ``tau`` (`ParameterFit.tau`): a candidate that removes
+    the misfit has tau = 0 and is weighed against the baseline as the measurements' noise allows,
+    while one that removes little of it leaves tau large, which damps what its surrogate's seed
+    noise can fake (an idle candidate's wiggles under a large misfit). ``log10_bayes`` = log10
+    [integral L pi dx / L(baseline)]; ``log10_max_ratio`` the best fit's likelihood over the
+    baseline's, ``log10_occam`` (<= 0) the share of the prior range the data allow.
+    ``log10_marginal`` = log10 integral L pi dx, normalised: the difference of two candidates' is
+    the log10 Bayes factor of one against the other on the same measurements.
+    """
+
+    log10_bayes: float
+    log10_marginal: float
+    log10_max_ratio: float
+    log10_occam: float
+    delta_chi2: float
+    tau: float
+    prior: str
 
 
 def _crossing(s, d, i, j, level) -> float:
@@ -520,19 +739,18 @@ def _crossing(s, d, i, j, level) -> float:
     return float(s[i] + (level - d[i]) * (s[j] - s[i]) / (d[j] - d[i]))
 
 
-def fit_parameter(surrogates: Sequence[Surrogate], measured, measured_sd, held_in, design: Design, *,
-                  confidence: float, grid_points: int = GRID_POINTS) -> ParameterFit:
-    """Profile the chi2 of the held-in measurements over the design's range.
-
-    ``surrogates``: one per measurement (N); ``measured``, ``measured_sd``: (N,); ``held_in``: (N,)
-    bool; ``confidence``: Thresholds.confidence. The measurement variance and the surrogate's
-    prediction variance add in each term (the surrogate's errors are taken as independent between
-    measurements: distinct quantities come from distinct fits).
-    """
-    y, u, mask = _check_fit_inputs(surrogates, measured, measured_sd, held_in)
+def _fit_and_evidence(surrogates, y, u, mask, design: Design, correlation, confidence: float,
+                      discrepancy_p: float, grid_points: int) -> tuple[ParameterFit, Evidence]:
+    rho = _check_correlation(correlation, len(y)) if not isinstance(correlation, _Checked) else correlation.matrix
     grid = design.grid(grid_points)
     mean, var = _grid_predictions(surrogates, grid)
-    dev = _chi2(mean, var, y, u, mask)
+    lik = _likelihood(mean, var, y, u, mask, rho)
+    w = _prior_weights(design, grid)
+    log_w = _log(w)
+    tau, _ = _best_tau(lik, w)
+    dev = lik.dev(tau)[:, 0]
+    keep = w > 0
+    log_m = float(logsumexp(-dev[keep] / 2 + log_w[keep]))
     k = int(np.argmin(dev))
     delta = float(stats.chi2.ppf(confidence, 1))
     level = dev[k] + delta
@@ -546,61 +764,61 @@ def fit_parameter(surrogates: Sequence[Surrogate], measured, measured_sd, held_i
     kind = ("unconstrained" if at_low and at_high else "lower bound" if at_high
             else "upper bound" if at_low else "two-sided")
     dof = int(mask.sum()) - 1
-    return ParameterFit(best=float(grid[k]), low=float(back(lo_s)), high=float(back(hi_s)), kind=kind,
-                        connected=bool(len(inside) == last - first + 1), confidence=float(confidence),
-                        delta_chi2=delta, chi2_min=float(dev[k]), dof=dof,
-                        p_value=float(stats.chi2.sf(dev[k], dof)) if dof > 0 else math.nan,
-                        held_in=mask, grid=grid, profile=dev, design=design)
+    k0 = int(np.argmin(lik.dev0))
+    chi2_fit = float(lik.quad0[k0])
+    p = float(stats.chi2.sf(chi2_fit, dof)) if dof > 0 else math.nan
+    post = np.exp(-(dev - dev.min()) / 2) * w
+    fit = ParameterFit(best=float(grid[k]), low=float(back(lo_s)), high=float(back(hi_s)), kind=kind,
+                       connected=bool(len(inside) == last - first + 1), confidence=float(confidence),
+                       delta_chi2=delta, chi2_min=chi2_fit, dof=dof, p_value=p,
+                       rejected=bool(dof > 0 and p < discrepancy_p), tau=tau, held_in=mask,
+                       grid=grid, profile=dev - dev.min(), posterior=post / post.sum(), design=design)
+    m0, v0 = _grid_predictions(surrogates, [design.baseline])
+    dev_base = float(_likelihood(m0, v0, y, u, mask, rho).dev(tau)[0, 0])
+    ln10 = math.log(10.0)
+    log10_bf = (log_m + dev_base / 2) / ln10
+    log10_max = (dev_base - float(dev.min())) / 2 / ln10
+    prior = f"uniform in {'log x' if design.log else 'x'} over [{design.low:g}, {design.high:g}]"
+    ev = Evidence(log10_bayes=log10_bf, log10_marginal=log_m / ln10, log10_max_ratio=log10_max,
+                  log10_occam=log10_bf - log10_max, delta_chi2=dev_base - float(dev.min()), tau=tau,
+                  prior=prior)
+    return fit, ev
 
 
-# --------------------------------------------------------------------------- 2d. evidence
+def fit_parameter(surrogates: Sequence[Surrogate], measured, measured_sd, held_in, design: Design, *,
+                  confidence: float, correlation=None, discrepancy_p: float = 0.01,
+                  grid_points: int = GRID_POINTS) -> ParameterFit:
+    """The candidate's parameter from the held-in measurements (`ParameterFit`, `Likelihood`).
 
-
-@dataclass(frozen=True)
-class Evidence:
-    """Bayes factor of a candidate (uniform prior over its range) against the baseline.
-
-    ``log10_bayes`` = log10 [integral L pi dx / L(baseline)]; it is ``log10_max_ratio`` (the best fit's
-    likelihood over the baseline's) plus ``log10_occam`` (<= 0: the share of the prior range the data
-    allow, the penalty for the extra parameter). ``delta_chi2`` = chi2(baseline) - min chi2.
-    ``log10_marginal`` = log10 integral exp(-chi2 / 2) pi dx: the difference of two candidates'
-    is the log10 Bayes factor of one against the other on the same measurements.
+    ``surrogates``: one per measurement (N); ``measured``, ``measured_sd``: (N,); ``held_in``: (N,)
+    bool; ``confidence``: Thresholds.confidence; ``correlation`` (N, N): of the surrogates' errors
+    (None: independent); ``discrepancy_p``: the gate of ``rejected``.
     """
-
-    log10_bayes: float
-    log10_marginal: float
-    log10_max_ratio: float
-    log10_occam: float
-    delta_chi2: float
-    prior: str
+    y, u, mask = _check_fit_inputs(surrogates, measured, measured_sd, held_in)
+    return _fit_and_evidence(surrogates, y, u, mask, design, correlation, confidence, discrepancy_p, grid_points)[0]
 
 
 def evidence(surrogates: Sequence[Surrogate], measured, measured_sd, held_in, design: Design, *,
-             grid_points: int = GRID_POINTS) -> Evidence:
-    """Bayes factor of the candidate against the baseline on the held-in measurements.
+             correlation=None, grid_points: int = GRID_POINTS) -> Evidence:
+    """Bayes factor of the candidate against the baseline on the held-in measurements (`Evidence`).
 
-    Arguments as `fit_parameter`. The marginal likelihood is integrated by the trapezoid rule over
-    the grid (log-sum-exp). The baseline is the same surrogates at ``design.baseline``, not the
-    baseline's own runs: numerator and denominator are then one predictor with one kind of error
-    (compared with the runs, the smoother surrogate moved the chi2 of the very same model by 16 on
-    a planted misfit of chi2 95, enough to fake evidence). Candidates are compared with each other
-    by ``log10_marginal``, in which no candidate's surrogate at the baseline enters.
-    """
+    The baseline is the same surrogates at ``design.baseline``, not the baseline's own runs:
+    numerator and denominator are then one predictor with one kind of error. The marginal
+    likelihood is integrated by the trapezoid rule over the grid (log-sum-exp)."""
     y, u, mask = _check_fit_inputs(surrogates, measured, measured_sd, held_in)
-    grid = design.grid(grid_points)
-    mean, var = _grid_predictions(surrogates, grid)
-    dev = _chi2(mean, var, y, u, mask)
-    m0, v0 = _grid_predictions(surrogates, [design.baseline])
-    dev0 = float(_chi2(m0, v0, y, u, mask)[0])
-    w = _prior_weights(design, grid)
-    keep = w > 0
-    ln10 = math.log(10.0)
-    log10_z = float(logsumexp(-dev[keep] / 2 + np.log(w[keep]))) / ln10
-    log10_bf = log10_z + dev0 / 2 / ln10
-    log10_max = (dev0 - float(dev.min())) / 2 / ln10
-    prior = f"uniform in {'log x' if design.log else 'x'} over [{design.low:g}, {design.high:g}]"
-    return Evidence(log10_bayes=log10_bf, log10_marginal=log10_z, log10_max_ratio=log10_max,
-                    log10_occam=log10_bf - log10_max, delta_chi2=dev0 - float(dev.min()), prior=prior)
+    return _fit_and_evidence(surrogates, y, u, mask, design, correlation, 0.95, 0.01, grid_points)[1]
+
+
+def moves(surrogates: Sequence[Surrogate], measured_sd, design: Design, min_noise_units: float) -> np.ndarray:
+    """(N,) bool: the measurements a candidate moves over its range by more than ``min_noise_units``
+    of their combined noise (the measurement's uncertainty and one heap's seed-to-seed spread)."""
+    u = np.asarray(measured_sd, dtype=float)
+    grid = design.grid(61)
+    out = []
+    for i, s in enumerate(surrogates):
+        mean, _ = s.predict(grid)
+        out.append(bool(mean.max() - mean.min() > min_noise_units * math.hypot(u[i], s.pooled_sd)))
+    return np.array(out, dtype=bool)
 
 
 # --------------------------------------------------------------------------- 2e. held out
@@ -609,32 +827,33 @@ def evidence(surrogates: Sequence[Surrogate], measured, measured_sd, held_in, de
 def predictive(surrogates: Sequence[Surrogate], fit: ParameterFit) -> tuple[np.ndarray, np.ndarray]:
     """Posterior predictive mean and standard deviation (N,) of each surrogate's quantity.
 
-    The posterior is L(x) pi(x) on the fit's grid (the held-in data, the evidence's prior); the
-    standard deviation adds the parameter's uncertainty to the surrogate's (total variance).
+    The posterior is the fit's (L(x, tau) pi(x) on its grid); the standard deviation adds the
+    parameter's uncertainty to the surrogate's (total variance).
     """
-    w = _posterior_weights(fit)
+    w = fit.posterior
     mean, var = _grid_predictions(surrogates, fit.grid)
     m = w @ mean
     v = w @ (var + mean**2) - m**2
     return m, np.sqrt(np.maximum(v, 0.0))
 
 
-def _posterior_weights(fit: ParameterFit) -> np.ndarray:
-    """Weights (sum 1) of the fit's grid under L(x) pi(x): the held-in data and the evidence's prior."""
-    w = _prior_weights(fit.design, fit.grid) * np.exp(-(fit.profile - fit.profile.min()) / 2)
-    return w / w.sum()
-
-
 @dataclass(frozen=True)
 class Heldout:
-    """Standardised residuals (prediction - measured) / sqrt(u**2 + the surrogate's simulation
-    variance) of the held-out measurements (indices ``index``), for the baseline and for the fitted
-    candidate; their root mean squares; ``gain`` = rmse_baseline / rmse_fitted (> 1: the candidate
-    predicts better). The fitted candidate's prediction is its posterior predictive mean; the
-    parameter's spread is not in the denominator, because the RMS of z is not a proper score: a
-    prediction from an unconstrained posterior (the prior) would otherwise earn a small z from its
-    own vagueness, and a candidate acting on one condition alone would "gain" when that condition
-    is held out."""
+    """Leave-one-condition-out predictions of every measurement (`cross_validated`).
+
+    ``z_baseline``, ``z_fitted``: (prediction - measured) / sqrt(u**2 + the surrogate's variance),
+    the fitted candidate's prediction its posterior predictive mean from the other conditions (the
+    parameter's spread is not in this denominator: the RMS of z is no proper score, and a vague
+    prediction would earn a small z); ``rmse_*`` their root mean squares and ``gain`` = rmse_baseline /
+    rmse_fitted (> 1: the candidate predicts better). The proper scores, per condition (in the
+    order of ``conditions``): ``log10_density`` the log10 predictive density of its measurements
+    under the fit to the others (the parameter's spread included) minus the baseline's, and
+    ``p_condition`` the chi-square p-value of its measurements under that predictive distribution
+    (small: the fit to the others does not predict this condition). ``prior_sd_ratio``: the
+    posterior sd of the parameter from the other conditions over its prior sd (1: the others say
+    nothing about it, the prediction is the prior's); ``moved``: whether the candidate moves the
+    condition at all. ``log10_score`` is the sum of ``log10_density``.
+    """
 
     index: np.ndarray
     z_baseline: np.ndarray
@@ -642,16 +861,84 @@ class Heldout:
     rmse_baseline: float
     rmse_fitted: float
     gain: float
+    conditions: tuple = ()
+    log10_density: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    p_condition: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    prior_sd_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    moved: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+
+    @property
+    def log10_score(self) -> float:
+        return float(np.sum(self.log10_density))
+
+
+def _block_log_density(mean_k, var_k, y_k, u_k, rho_k) -> np.ndarray:
+    """(G,) ln N(y_k; mean_k[g], U_k + S_k[g]) of one held-out block at each grid point."""
+    return -_likelihood(mean_k, var_k, y_k, u_k, np.ones(len(y_k), dtype=bool), rho_k).dev0 / 2
+
+
+def _rms(z) -> float:
+    return float(np.sqrt(np.mean(np.asarray(z) ** 2)))
+
+
+def cross_validated(surrogates: Sequence[Surrogate], measured, measured_sd, labels, design: Design,
+                    confidence: float, correlation=None, min_noise_units: float = 1.0,
+                    grid_points: int = CV_GRID_POINTS) -> Heldout | None:
+    """Leave-one-condition-out: every measurement predicted by a fit to the other conditions only.
+
+    ``labels`` (N,): each measurement's condition (one simulation setting); the measurements of one
+    condition are held out together (`held_in_by_condition`). The fit to the others is
+    `fit_parameter`'s (its discrepancy included); the held-out block is predicted by the mixture
+    over that posterior of the candidate's Gaussian predictions (no discrepancy: the model's own
+    claim is tested). None when there is one condition: nothing can be held out.
+    """
+    y, u = _measured(measured, measured_sd)
+    labels = list(labels)
+    distinct = sorted(set(labels))
+    if len(distinct) < 2:
+        return None
+    n = len(y)
+    rho = _check_correlation(correlation, n)
+    moved_m = moves(surrogates, u, design, min_noise_units)
+    grid = design.grid(grid_points)
+    mean, var = _grid_predictions(surrogates, grid)
+    m0, v0 = _grid_predictions(surrogates, [design.baseline])
+    s = design.to_scale(grid)
+    prior_sd = (s[-1] - s[0]) / math.sqrt(12.0)
+    z0, z1 = np.empty(n), np.empty(n)
+    dens, pc, ratio, moved = [], [], [], []
+    for label in distinct:
+        held_in = held_in_by_condition(labels, [label])
+        fit, _ = _fit_and_evidence(surrogates, y, u, held_in, design, _Checked(rho), confidence, 0.01, grid_points)
+        out = np.flatnonzero(~held_in)
+        w = fit.posterior
+        z0[out] = (m0[0, out] - y[out]) / np.sqrt(u[out] ** 2 + v0[0, out])
+        z1[out] = (w @ mean[:, out] - y[out]) / np.sqrt(u[out] ** 2 + w @ var[:, out])
+        rho_k = rho[np.ix_(out, out)]
+        ln_pk = logsumexp(_block_log_density(mean[:, out], var[:, out], y[out], u[out], rho_k) + _log(w))
+        ln_p0 = float(_block_log_density(m0[:, out], v0[:, out], y[out], u[out], rho_k)[0])
+        dens.append((float(ln_pk) - ln_p0) / math.log(10.0))
+        # moment-matched predictive of the block: its chi-square against the measurements
+        pm = w @ mean[:, out]
+        se = np.sqrt(var[:, out])
+        cov = np.einsum("g,gi,gj->ij", w, se, se) * rho_k + np.diag(u[out] ** 2)
+        cov += np.einsum("g,gi,gj->ij", w, mean[:, out] - pm, mean[:, out] - pm)
+        r = y[out] - pm
+        chi2 = float(r @ np.linalg.solve(cov, r))
+        pc.append(float(stats.chi2.sf(chi2, len(out))))
+        post_mean = float(w @ s)
+        ratio.append(math.sqrt(max(float(w @ (s - post_mean) ** 2), 0.0)) / prior_sd)
+        moved.append(bool(moved_m[out].any()))
+    r0, r1 = _rms(z0), _rms(z1)
+    return Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
+                   gain=r0 / r1 if r1 > 0 else math.inf, conditions=tuple(distinct),
+                   log10_density=np.array(dens), p_condition=np.array(pc), prior_sd_ratio=np.array(ratio),
+                   moved=np.array(moved, dtype=bool))
 
 
 def heldout_rmse(surrogates: Sequence[Surrogate], measured, measured_sd, fit: ParameterFit) -> Heldout:
-    """Predict the measurements the fit held out (``~fit.held_in``), by the baseline and the fit.
-
-    The baseline's prediction is the surrogate at the baseline value (one predictor for both, as in
-    `evidence`: a candidate that does not move the held-out quantities then gains 1); the fitted
-    candidate's is the posterior predictive mean, with the surrogate's own variance averaged over
-    the posterior (not the parameter's spread: see `Heldout`). Raises when nothing was held out.
-    """
+    """Predict the measurements a fit held out (``~fit.held_in``) by the baseline and by the fit
+    (its posterior predictive mean; z as in `Heldout`). Raises when nothing was held out."""
     y, u = _measured(measured, measured_sd)
     if len(surrogates) != len(y) or fit.held_in.shape != y.shape:
         raise ValueError(f"{len(y)} measurements, {len(surrogates)} surrogates and a fit of {fit.held_in.shape}")
@@ -661,10 +948,10 @@ def heldout_rmse(surrogates: Sequence[Surrogate], measured, measured_sd, fit: Pa
     chosen = [surrogates[i] for i in out]
     m0, v0 = _grid_predictions(chosen, [fit.design.baseline])
     z0 = (m0[0] - y[out]) / np.sqrt(u[out] ** 2 + v0[0])
-    w = _posterior_weights(fit)
     mean, var = _grid_predictions(chosen, fit.grid)
+    w = fit.posterior
     z1 = (w @ mean - y[out]) / np.sqrt(u[out] ** 2 + w @ var)
-    r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
+    r0, r1 = _rms(z0), _rms(z1)
     return Heldout(index=out, z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
                    gain=r0 / r1 if r1 > 0 else math.inf)
 
@@ -679,41 +966,19 @@ class CandidateResult:
     heldout: Heldout
 
 
-def cross_validated(surrogates: Sequence[Surrogate], measured, measured_sd, labels, design: Design,
-                    confidence: float) -> Heldout | None:
-    """Leave-one-condition-out: every measurement predicted by a fit to the other conditions only.
-
-    ``labels`` (N,): each measurement's condition (one simulation setting); the measurements of one
-    condition are held out together (`held_in_by_condition`). The RMS and the gain are over all N
-    predictions. None when there is one condition: nothing can be held out.
-    """
-    y, u = _measured(measured, measured_sd)
-    distinct = sorted(set(labels))
-    if len(distinct) < 2:
-        return None
-    n = len(y)
-    z0, z1 = np.empty(n), np.empty(n)
-    for label in distinct:
-        held_in = held_in_by_condition(labels, [label])
-        fit = fit_parameter(surrogates, y, u, held_in, design, confidence=confidence)
-        h = heldout_rmse(surrogates, y, u, fit)
-        z0[h.index], z1[h.index] = h.z_baseline, h.z_fitted
-    r0, r1 = float(np.sqrt(np.mean(z0**2))), float(np.sqrt(np.mean(z1**2)))
-    return Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
-                   gain=r0 / r1 if r1 > 0 else math.inf)
-
-
 def assess_candidate(name: str, surrogates: Sequence[Surrogate], measured, measured_sd, labels, design: Design,
-                     thresholds: Thresholds) -> CandidateResult:
+                     thresholds: Thresholds, correlation=None) -> CandidateResult:
     """One candidate as the workflow judges it: the parameter and the evidence from every
     measurement; the held-out prediction leave-one-condition-out (`cross_validated`; ``labels``:
-    each measurement's condition). With one condition there is nothing to hold out: the held-out
-    fields are NaN and the candidate cannot be named."""
+    each measurement's condition); ``correlation``: of the surrogates' errors (None: independent).
+    With one condition there is nothing to hold out: the held-out fields are NaN and the candidate
+    cannot be named."""
     y, u = _measured(measured, measured_sd)
     every = np.ones(len(y), dtype=bool)
-    fit = fit_parameter(surrogates, y, u, every, design, confidence=thresholds.confidence)
-    ev = evidence(surrogates, y, u, every, design)
-    held = cross_validated(surrogates, y, u, labels, design, thresholds.confidence)
+    fit, ev = _fit_and_evidence(surrogates, y, u, every, design, correlation, thresholds.confidence,
+                                thresholds.discrepancy_p, GRID_POINTS)
+    held = cross_validated(surrogates, y, u, labels, design, thresholds.confidence, correlation,
+                           thresholds.min_noise_units)
     if held is None:
         nan = np.full(len(y), np.nan)
         held = Heldout(np.arange(len(y)), nan, nan.copy(), math.nan, math.nan, math.nan)
@@ -723,9 +988,23 @@ def assess_candidate(name: str, surrogates: Sequence[Surrogate], measured, measu
 # --------------------------------------------------------------------------- 3. named cause
 
 
+#: The conditions a candidate must meet to be named, in the order `name_cause` checks them.
+RULES = ("fits", "decisive", "testable", "predicts_each", "gain", "margin")
+
+
 @dataclass(frozen=True)
 class CandidateVerdict:
-    """One candidate against the thresholds: decisive evidence, better held-out predictions."""
+    """One candidate against the naming rules (`name_cause`, `RULES`).
+
+    ``fits``: the candidate itself is not rejected (its chi-square at the best fit passes the gate
+    the baseline failed); ``decisive``: log10 BF >= decisive_log10_bayes; ``testable``: it moves some
+    condition and every condition it moves is predicted from the others (the fit to the other
+    conditions narrows its parameter to at most ``max_prior_sd_ratio`` of the prior's sd: else the
+    prediction is the prior's, and the range chosen decides it); ``predicts_each``: no held-out
+    condition's measurements are rejected by its predictive distribution (p >= discrepancy_p);
+    ``predicts``: held-out gain >= min_heldout_gain. ``untestable``: the moved conditions the others
+    do not inform.
+    """
 
     name: str
     log10_bayes: float
@@ -733,20 +1012,25 @@ class CandidateVerdict:
     heldout_gain: float
     decisive: bool
     predicts: bool
+    fits: bool = True
+    testable: bool = True
+    predicts_each: bool = True
+    untestable: tuple = ()
+    unpredicted: tuple = ()
 
     @property
     def eligible(self) -> bool:
-        return self.decisive and self.predicts
+        return self.fits and self.decisive and self.testable and self.predicts_each and self.predicts
 
 
 @dataclass(frozen=True)
 class Decision:
     """The named cause (None when there is none) and why.
 
-    ``reason``: NAMED, NO_DISCREPANCY, NOT_EXPLAINED or NOT_SEPARATED. ``verdicts`` every candidate,
-    by decreasing marginal likelihood; ``runner_up`` the second eligible candidate (None if fewer than
-    two) and ``log10_margin`` the named (or leading) candidate's log10 Bayes factor over it (the
-    difference of their ``log10_marginal``).
+    ``reason``: NAMED, NO_DISCREPANCY, MISSPECIFIED, NOT_EXPLAINED, NOT_TESTABLE, NOT_PREDICTED or
+    NOT_SEPARATED. ``verdicts`` every candidate, by decreasing marginal likelihood; ``runner_up``
+    the strongest rival with decisive evidence (None if none) and ``log10_margin`` the leading
+    candidate's log10 Bayes factor over it.
     """
 
     named_cause: str | None
@@ -759,35 +1043,56 @@ class Decision:
     log10_margin: float = math.nan
 
 
-def name_cause(baseline: Residuals, candidates: Sequence[CandidateResult], thresholds: Thresholds) -> Decision:
-    """The best candidate when its evidence is decisive and it predicts the held-out data better.
-
-    Reasons for none: the baseline's chi-square p-value is at or above ``discrepancy_p`` (no
-    significant discrepancy: nothing to explain, whatever the candidates' evidence); no candidate
-    both decisive and at least ``min_heldout_gain`` better on the held-out measurements (not
-    explained by any candidate); two such candidates whose Bayes factor against each other (the
-    difference of their marginal likelihoods) is below ``decisive_log10_bayes`` (candidates not
-    separated).
-    """
-    verdicts = tuple(sorted((CandidateVerdict(
+def verdict_of(c: CandidateResult, thresholds: Thresholds) -> CandidateVerdict:
+    """`CandidateVerdict` of one assessed candidate."""
+    h = c.heldout
+    has_heldout = len(h.conditions) > 0
+    moved = [k for k, m in zip(h.conditions, h.moved) if m]
+    untestable = tuple(k for k, m, r in zip(h.conditions, h.moved, h.prior_sd_ratio)
+                       if m and not r <= thresholds.max_prior_sd_ratio)
+    unpredicted = tuple(k for k, p in zip(h.conditions, h.p_condition) if p < thresholds.discrepancy_p)
+    return CandidateVerdict(
         name=c.name, log10_bayes=c.evidence.log10_bayes, log10_marginal=c.evidence.log10_marginal,
-        heldout_gain=c.heldout.gain, decisive=c.evidence.log10_bayes >= thresholds.decisive_log10_bayes,
-        predicts=c.heldout.gain >= thresholds.min_heldout_gain) for c in candidates),
-        key=lambda v: -v.log10_marginal))
+        heldout_gain=h.gain, decisive=c.evidence.log10_bayes >= thresholds.decisive_log10_bayes,
+        predicts=bool(h.gain >= thresholds.min_heldout_gain), fits=not c.fit.rejected,
+        testable=bool(has_heldout and moved and not untestable), predicts_each=bool(has_heldout and not unpredicted),
+        untestable=untestable, unpredicted=unpredicted)
+
+
+def name_cause(baseline: Residuals, candidates: Sequence[CandidateResult], thresholds: Thresholds,
+               rules: Sequence[str] = RULES) -> Decision:
+    """The leading candidate (largest marginal likelihood), named only when it meets every rule.
+
+    None when the baseline's chi-square p-value is at or above ``discrepancy_p`` (NO_DISCREPANCY),
+    or when the leading candidate: is itself rejected by that gate (MISSPECIFIED: "the best
+    candidate does not fit either"); has no decisive evidence (NOT_EXPLAINED); moves no condition,
+    or one the other conditions do not inform (NOT_TESTABLE: consistent with the data, perhaps, but
+    not testable with them); mispredicts a held-out condition or gains less than
+    ``min_heldout_gain`` on them (NOT_PREDICTED); or beats some other candidate with decisive
+    evidence by less than ``decisive_log10_bayes`` (NOT_SEPARATED). ``rules``: the subset of `RULES`
+    applied (all by default; the calibration tests drop one at a time to show each is needed).
+    """
+    unknown = set(rules) - set(RULES)
+    if unknown:
+        raise ValueError(f"unknown naming rules {sorted(unknown)}; known: {', '.join(RULES)}")
+    verdicts = tuple(sorted((verdict_of(c, thresholds) for c in candidates), key=lambda v: -v.log10_marginal))
     base = dict(baseline_chi2=baseline.chi2, baseline_dof=baseline.dof, baseline_p=baseline.p_value, verdicts=verdicts)
     if baseline.p_value >= thresholds.discrepancy_p:
         return Decision(named_cause=None, reason=NO_DISCREPANCY, **base)
-    eligible = [v for v in verdicts if v.eligible]
-    if not eligible:
+    if not verdicts:
         return Decision(named_cause=None, reason=NOT_EXPLAINED, **base)
-    if len(eligible) == 1:
-        return Decision(named_cause=eligible[0].name, reason=NAMED, **base)
-    best, second = eligible[0], eligible[1]
-    margin = best.log10_marginal - second.log10_marginal
-    if margin < thresholds.decisive_log10_bayes:
-        return Decision(named_cause=None, reason=NOT_SEPARATED, runner_up=second.name, log10_margin=margin, **base)
-    return Decision(named_cause=best.name, reason=NAMED, runner_up=second.name, log10_margin=margin, **base)
-
+    best = verdicts[0]
+    rivals = [v for v in verdicts[1:] if v.decisive]
+    runner = dict(runner_up=rivals[0].name, log10_margin=best.log10_marginal - rivals[0].log10_marginal) if rivals else {}
+    checks = {"fits": (best.fits, MISSPECIFIED), "decisive": (best.decisive, NOT_EXPLAINED),
+              "testable": (best.testable, NOT_TESTABLE),
+              "predicts_each": (best.predicts_each, NOT_PREDICTED), "gain": (best.predicts, NOT_PREDICTED),
+              "margin": (not rivals or runner["log10_margin"] >= thresholds.decisive_log10_bayes, NOT_SEPARATED)}
+    for rule in RULES:
+        ok, reason = checks[rule]
+        if rule in rules and not ok:
+            return Decision(named_cause=None, reason=reason, **runner, **base)
+    return Decision(named_cause=best.name, reason=NAMED, **runner, **base)
 
 # --------------------------------------------------------------------------- 4. next measurement
 
@@ -863,6 +1168,7 @@ class PairFit:
     prediction: np.ndarray
     prediction_sd: np.ndarray
     heldout: Heldout | None
+    tau: float = 0.0
 
 
 def pair_predictions(surrogates_a: Sequence[Surrogate], design_a: Design, x_a,
@@ -885,7 +1191,7 @@ def pair_predictions(surrogates_a: Sequence[Surrogate], design_a: Design, x_a,
 
 def pair_predictive(surrogates_a: Sequence[Surrogate], design_a: Design, surrogates_b: Sequence[Surrogate],
                     design_b: Design, measured, measured_sd, new_a: Sequence[Surrogate], new_b: Sequence[Surrogate],
-                    grid_points: int = 201) -> tuple[np.ndarray, np.ndarray]:
+                    grid_points: int = 201, correlation=None) -> tuple[np.ndarray, np.ndarray]:
     """The pair's posterior predictive mean and sd (K,) of K new quantities (a proposed measurement).
 
     The posterior is `fit_pair`'s over both parameters (uniform priors, every measurement held in:
@@ -897,8 +1203,8 @@ def pair_predictive(surrogates_a: Sequence[Surrogate], design_a: Design, surroga
     y, u = _measured(measured, measured_sd)
     if len(new_a) != len(new_b):
         raise ValueError(f"{len(new_a)} and {len(new_b)} surrogates of the new quantities")
-    ga, gb, _, _, dev, weights = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u,
-                                           np.ones(len(y), dtype=bool), grid_points)
+    ga, gb, _, _, dev, weights, *_ = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u,
+                                               np.ones(len(y), dtype=bool), grid_points, correlation)
     post = weights * np.exp(-(dev - dev.min()) / 2)
     post /= post.sum()
     mean, var = pair_predictions(new_a, design_a, ga, new_b, design_b, gb)
@@ -917,18 +1223,24 @@ def _profile_interval(grid: np.ndarray, design: Design, profile: np.ndarray, lev
     return float(back(lo)), float(back(hi))
 
 
-def _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, mask, grid_points):
+def _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, mask, grid_points, correlation=None):
+    """The pair's grids, predictions (Ga, Gb, N), -2 ln L (Ga, Gb) at the discrepancy that maximises
+    its marginal likelihood, the prior weights (Ga, Gb), that discrepancy and the (Ga, Gb) chi-square
+    without discrepancy."""
     ga, gb = design_a.grid(grid_points), design_b.grid(grid_points)
     mean, var = pair_predictions(surrogates_a, design_a, ga, surrogates_b, design_b, gb)
-    v = var[..., mask] + u[mask] ** 2
-    dev = ((mean[..., mask] - y[mask]) ** 2 / v).sum(axis=-1)
+    n = mean.shape[-1]
+    lik = likelihood(mean.reshape(-1, n), var.reshape(-1, n), y, u, mask, correlation)
     weights = _prior_weights(design_a, ga)[:, None] * _prior_weights(design_b, gb)[None, :]
-    return ga, gb, mean, var, dev, weights
+    tau, _ = _best_tau(lik, weights.ravel())
+    shape = (len(ga), len(gb))
+    return (ga, gb, mean, var, lik.dev(tau)[:, 0].reshape(shape), weights, tau, lik.quad0.reshape(shape),
+            lik.dev0.reshape(shape))
 
 
 def fit_pair(names: tuple[str, str], surrogates_a: Sequence[Surrogate], design_a: Design,
              surrogates_b: Sequence[Surrogate], design_b: Design, measured, measured_sd, labels, *,
-             confidence: float, grid_points: int = 201) -> PairFit:
+             confidence: float, grid_points: int = 201, correlation=None) -> PairFit:
     """Both candidates fitted together under the additive model (`pair_predictions`).
 
     ``surrogates_a``, ``surrogates_b``: each candidate's surrogates, one per measurement (N); the
@@ -944,18 +1256,21 @@ def fit_pair(names: tuple[str, str], surrogates_a: Sequence[Surrogate], design_a
     if n < 3:
         raise ValueError(f"two parameters fitted to {n} measurements leave no degree of freedom")
     every = np.ones(n, dtype=bool)
-    ga, gb, mean, var, dev, weights = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, every, grid_points)
+    ga, gb, mean, var, dev, weights, tau, quad0, dev_free = _pair_map(surrogates_a, design_a, surrogates_b, design_b,
+                                                                      y, u, every, grid_points, correlation)
     i, j = np.unravel_index(int(np.argmin(dev)), dev.shape)
     level = float(dev[i, j]) + float(stats.chi2.ppf(confidence, 1))
     intervals = (_profile_interval(ga, design_a, dev.min(axis=1), level),
                  _profile_interval(gb, design_b, dev.min(axis=0), level))
     m0, v0 = pair_predictions(surrogates_a, design_a, [design_a.baseline], surrogates_b, design_b, [design_b.baseline])
-    dev0 = float(((m0[0, 0] - y) ** 2 / (v0[0, 0] + u**2)).sum())
+    base_lik = likelihood(m0[0], v0[0], y, u, every, correlation)
+    dev0 = float(base_lik.quad0[0])
     keep = weights > 0
     ln10 = math.log(10.0)
     log10_z = float(logsumexp(-dev[keep] / 2 + np.log(weights[keep]))) / ln10
     dof = n - 2
-    chi2_min = float(dev[i, j])
+    i0, j0 = np.unravel_index(int(np.argmin(dev_free)), dev_free.shape)
+    chi2_min = float(quad0[i0, j0])
 
     held = None
     distinct = sorted(set(labels))
@@ -963,8 +1278,8 @@ def fit_pair(names: tuple[str, str], surrogates_a: Sequence[Surrogate], design_a
         z0, z1 = np.empty(n), np.empty(n)
         for label in distinct:
             mask = held_in_by_condition(labels, [label])
-            _, _, mean_k, var_k, dev_k, w_k = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u, mask,
-                                                        grid_points)
+            _, _, mean_k, var_k, dev_k, w_k, *_ = _pair_map(surrogates_a, design_a, surrogates_b, design_b, y, u,
+                                                            mask, grid_points, correlation)
             post = w_k * np.exp(-(dev_k - dev_k.min()) / 2)
             post /= post.sum()
             out = np.flatnonzero(~mask)
@@ -977,5 +1292,6 @@ def fit_pair(names: tuple[str, str], surrogates_a: Sequence[Surrogate], design_a
                        gain=r0 / r1 if r1 > 0 else math.inf)
     return PairFit(names=tuple(names), best=(float(ga[i]), float(gb[j])), intervals=intervals, chi2_min=chi2_min,
                    dof=dof, p_value=float(stats.chi2.sf(chi2_min, dof)) if dof > 0 else math.nan,
-                   chi2_baseline=dev0, log10_bayes=log10_z + dev0 / 2 / ln10, log10_marginal=log10_z,
+                   chi2_baseline=dev0, log10_bayes=log10_z + float(base_lik.dev(tau)[0, 0]) / 2 / ln10,
+                   log10_marginal=log10_z, tau=tau,
                    prediction=mean[i, j].copy(), prediction_sd=np.sqrt(var[i, j]), heldout=held)

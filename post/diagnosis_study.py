@@ -175,6 +175,18 @@ def drop_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, run
     return Job("drop", key, str(runs_root / "drops" / key[:16]), payload)
 
 
+def funnel_for(repose_table: dict, particles: int) -> dict:
+    """The funnel of a heap of ``particles`` (of the studies' size set): decks/repose.yaml's, or, beyond
+    its ``funnel_capacity_particles``, with the top cone extended to hold the larger load
+    (`post.funnel.extended_to_hold`). Up to the capacity the very same mapping (the same deck)."""
+    cap = repose_table.get("funnel_capacity_particles")
+    if cap is None or particles <= cap:
+        return repose_table["funnel"]
+    from post.funnel import extended_to_hold
+
+    return extended_to_hold(repose_table["funnel"], particles / cap)
+
+
 def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs_root: Path) -> Job:
     """A funnel heap of ``setting``'s composition with seed ``seed`` at the scale's diagnosis size."""
     rep, scale = tables["repose"], tables["scale"]["diagnosis"]
@@ -193,12 +205,13 @@ def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, run
     # keeps either that heap's solid volume (the laboratory's one funnel load) or its count
     amount = {"solid_volume": tables.get("studies_particle_diameters", rep["heap"]["particle_diameters"]),
               "particle_count": None}[scale["heap_amount"]]
-    context = heap.heap_context(case, rep["heap"], rep["funnel"], tables["materials"], e, scale["particles"], seed,
+    geometry = funnel_for(rep, scale["particles"])
+    context = heap.heap_context(case, rep["heap"], geometry, tables["materials"], e, scale["particles"], seed,
                                 ranks=scale["ranks"],
                                 diameter_scale={RUBBER: features.get("rubber_diameter_scale", 1.0)},
                                 particle_restitution_factor=factor, solid_volume_of=amount)
-    key = _key("heap", {"context": context, "funnel": rep["funnel"]}, ("heap.in.j2", "_contact.j2"))
-    payload = {"context": context, "funnel": rep["funnel"], "min_insert_fraction": rep["heap"]["min_insert_fraction"],
+    key = _key("heap", {"context": context, "funnel": geometry}, ("heap.in.j2", "_contact.j2"))
+    payload = {"context": context, "funnel": geometry, "min_insert_fraction": rep["heap"]["min_insert_fraction"],
                "sand": sand, "composition": composition, "cut_fraction": tables["segregation"]["cut_fraction"],
                "disagreement_deg": rep["analysis"]["disagreement_deg"], "label": setting.label, "seed": seed}
     return Job("heap", key, str(runs_root / "heaps" / key[:16]), payload)

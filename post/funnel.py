@@ -37,6 +37,7 @@ __all__ = [
     "funnel_top_height",
     "funnel_volume",
     "insertion_cones",
+    "extended_to_hold",
 ]
 
 
@@ -247,3 +248,39 @@ def insertion_cones(geometry: Mapping, clearance: float) -> list[tuple[float, fl
             )
         pieces.append((float(z_rim[i]), float(z_rim[i + 1]), float(r_bottom), float(r_top)))
     return pieces
+
+
+def extended_to_hold(geometry: Mapping, volume_factor: float) -> dict:
+    """The funnel with its top cone extended along its own slope until the inner volume is
+    ``volume_factor`` (>= 1) times the original's; the outlet and every lower cone are unchanged.
+
+    A heap larger than the funnel was sized for (decks/repose.yaml ``funnel_capacity_particles``)
+    needs a larger load: the outlet, which sets the discharge (Beverloo: the flow rate does not
+    depend on the fill height), and the fall from it to the base stay as they are. Returns a new
+    ``funnel`` mapping (lengths in m); ``volume_factor`` 1 returns an equal copy.
+    """
+    volume_factor = float(volume_factor)
+    if not math.isfinite(volume_factor) or volume_factor < 1.0:
+        raise ValueError(f"volume_factor: must be at least 1, got {volume_factor}")
+    base = dict(_section(geometry))
+    base["cones"] = [dict(c) for c in base["cones"]]
+    target = volume_factor * funnel_volume(base)
+    if volume_factor == 1.0:
+        return base
+    z_rim, r_rim = _rims(base)
+    top = base["cones"][-1]
+    r0, h0 = float(r_rim[-2]), float(top["height"])
+    slope = (float(r_rim[-1]) - r0) / h0
+
+    def with_height(h: float) -> dict:
+        out = {**base, "cones": [dict(c) for c in base["cones"]]}
+        out["cones"][-1] = {"top_diameter": 2.0 * (r0 + slope * h), "height": h}
+        return out
+
+    low, high = h0, h0
+    while funnel_volume(with_height(high)) < target:
+        high *= 2.0
+    for _ in range(100):
+        mid = 0.5 * (low + high)
+        low, high = (mid, high) if funnel_volume(with_height(mid)) < target else (low, mid)
+    return with_height(high)

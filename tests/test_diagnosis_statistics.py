@@ -396,13 +396,16 @@ def test_a_discrepancy_no_candidate_produces_is_not_explained(thresholds):
         assert base.p_value < thresholds.discrepancy_p
         assert ra.fit.kind == "upper bound" and ra.fit.best < 0.05          # pinned at the baseline end
         assert ra.evidence.log10_bayes < 0 and rb.evidence.log10_bayes < thresholds.decisive_log10_bayes
-        assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
+        # the best candidate is itself rejected by the gate the baseline failed: a verdict, not a footnote
+        assert ra.fit.rejected and rb.fit.rejected
+        assert decision.named_cause is None and decision.reason == dg.MISSPECIFIED
 
 
 def test_decisive_evidence_that_no_other_condition_supports_is_not_named(thresholds):
     # E acts on one condition alone (the angle of the 90 % heap), planted at x = 0.5 (+5 deg, about
     # 8 noise units): its evidence from every measurement is decisive, but held out, that condition
-    # is predicted from E's prior (mean +20 deg), worse than the baseline: nothing else supports E
+    # is predicted from E's prior (mean +20 deg): no other condition informs E, so it is consistent
+    # with the data but not testable with them
     rng = np.random.default_rng(51)
     measured, u = measure(rng, QUANTITIES, expected(QUANTITIES, E, 0.5))
     base, (re, _), decision = diagnose(rng, measured, u, [E, B], thresholds)
@@ -412,7 +415,8 @@ def test_decisive_evidence_that_no_other_condition_supports_is_not_named(thresho
     assert re.evidence.log10_bayes >= thresholds.decisive_log10_bayes
     assert re.fit.low <= 0.5 <= re.fit.high
     assert re.heldout.gain < 1.0
-    assert decision.named_cause is None and decision.reason == dg.NOT_EXPLAINED
+    assert decision.named_cause is None and decision.reason == dg.NOT_TESTABLE
+    assert decision.verdicts[0].untestable == (0.9,)
 
 
 def test_bayes_factor_penalises_the_range_of_an_idle_parameter(thresholds):
@@ -520,10 +524,13 @@ def test_the_additive_pair_adds_each_candidates_effect_to_the_baseline():
 def test_a_planted_pair_is_recovered_and_beats_each_candidate_alone(thresholds):
     """Both effects planted: the pair's intervals hold both truths, it fits to its degrees of
     freedom, and held out it predicts better than the baseline; each alone leaves the other's
-    misfit (20 datasets)."""
+    misfit, and the gate rejects each alone (20 datasets). Each alone is weighed with its fitted
+    discrepancy, which raises its marginal likelihood: the pair's lead over the better one alone was
+    1.2-2.2 log10 units (5th percentile, median) over 60 datasets, above 0 in all, and each alone was
+    rejected in 58 of 60."""
     rng = np.random.default_rng(11)
     labels = [c for _, c in QUANTITIES]
-    covered_a, covered_b, fits, gains, better = 0, 0, 0, 0, 0
+    covered_a, covered_b, fits, gains, better, rejected = 0, 0, 0, 0, 0, 0
     for _ in range(20):
         y, u, design_a, sur_a, design_b, sur_b = _pair_world(rng, 0.6, 1500.0)
         pair = dg.fit_pair(("A", "B"), sur_a, design_a, sur_b, design_b, y, u, labels,
@@ -535,10 +542,11 @@ def test_a_planted_pair_is_recovered_and_beats_each_candidate_alone(thresholds):
         gains += pair.heldout.gain >= thresholds.min_heldout_gain
         alone = [dg.assess_candidate(n, s, y, u, labels, d, thresholds)
                  for n, s, d in (("A", sur_a, design_a), ("B", sur_b, design_b))]
-        better += all(pair.log10_marginal > r.evidence.log10_marginal + 2 for r in alone)
+        better += all(pair.log10_marginal > r.evidence.log10_marginal for r in alone)
+        rejected += all(r.fit.rejected for r in alone)
     # each 95 % interval: at least 16 of 20 (P(fewer) = 0.003 at the nominal rate; measured 97 and 96 of 100)
-    assert covered_a >= 16 and covered_b >= 16 and fits >= 17 and gains >= 18 and better >= 18, \
-        (covered_a, covered_b, fits, gains, better)
+    assert covered_a >= 16 and covered_b >= 16 and fits >= 17 and gains >= 18 and better >= 19 and rejected >= 17, \
+        (covered_a, covered_b, fits, gains, better, rejected)
 
 
 def test_the_pair_refuses_too_few_measurements():
@@ -552,11 +560,11 @@ def test_the_pair_refuses_too_few_measurements():
 def test_a_second_candidate_that_moves_nothing_adds_no_decisive_evidence(thresholds):
     """A candidate that acts on no measured condition renders the baseline's decks at every design
     point, so its design is the baseline's runs again. The pair then leaves its parameter
-    unconstrained, but the variance of its effect, estimated as zero, widens the denominators away
-    from its baseline (the likelihood has no normalisation: module docstring, item 2), so the pair's
-    chi2 is lower and its marginal likelihood higher than the first candidate's alone: measured
-    over 50 datasets, log10 0.09-0.64 (median 0.20), chi2 0.9-5.8 lower. Bounded here (20 datasets)
-    at half the decisive margin, the rule that would read it as evidence."""
+    unconstrained; the variance of its effect, zero at its baseline, widens the covariance away from
+    it, and the normalised likelihood charges for that (ln det): the pair's marginal likelihood is
+    the first candidate's alone to within a tenth of a log10 unit, the two grids' rounding (measured
+    -0.12 to +0.05 over these 20 datasets; before the normalisation it was 0.09-0.64 log10 higher
+    over 50, a free gain from the idle candidate's uncertainty)."""
     rng = np.random.default_rng(2024)
     labels = [c for _, c in QUANTITIES]
     idle = B.design()
@@ -574,7 +582,9 @@ def test_a_second_candidate_that_moves_nothing_adds_no_decisive_evidence(thresho
         covered += pair.intervals[0][0] <= 0.6 <= pair.intervals[0][1]
         gains.append(pair.log10_marginal - alone.evidence.log10_marginal)
     assert covered >= 16
-    assert 0.0 <= min(gains) and max(gains) < thresholds.decisive_log10_bayes / 2, gains
+    print(f"\nidle second candidate: the pair's log10 marginal minus the first's alone, {min(gains):.3f} to "
+          f"{max(gains):.3f}")
+    assert max(gains) < 0.1, gains
 
 
 def test_the_pairs_prediction_of_a_new_condition_covers_its_truth(thresholds):

@@ -35,3 +35,4 @@ diagnosis:
   heap_proposals: false  # proposed heaps (rubber fractions) cost a design each: drops only by default
   in_default_target: true   # the paper's data against every candidate: 92 heaps, about 4 hours on 2 cores (projected; `plan` counts them)
   size_check_particles: 12000   # the paper's heap size: a discrepancy gone there is finite size, not physics
+  size_series: [6000, 12000, 24000]   # finite heap size measured and extrapolated (post.finite_size; 24,000: an extended funnel)

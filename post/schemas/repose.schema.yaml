@@ -14,6 +14,10 @@ $defs:
       min_time: {type: number, minimum: 0}
       max_time: {$ref: "#/$defs/positive"}
 properties:
+  funnel_capacity_particles:
+    type: integer
+    minimum: 1
+    description: "particles of the heap's size set the funnel holds; a larger heap gets the top cone extended along its slope to hold its solid volume (post.funnel.extended_to_hold)"
   funnel:
     type: object
     additionalProperties: false

@@ -82,3 +82,9 @@ properties:
         type: [integer, "null"]
         minimum: 10
         description: the baseline's heaps again at this particle count (null - no check); a discrepancy gone there is a finite-size artefact, not a cause
+      size_series:
+        type: [array, "null"]
+        minItems: 3
+        uniqueItems: true
+        items: {type: integer, minimum: 10}
+        description: "finite heap size: the baseline's heaps at these particle counts (the scale's own among them), extrapolated in 1/N to the laboratory's heap (post.finite_size); null - the size check alone"
