@@ -112,7 +112,7 @@ from scipy.special import logsumexp
 from post.tables import TableError, load_table
 
 __all__ = [
-    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "MISSPECIFIED", "NOT_TESTABLE",
+    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "HEAP_TOO_SMALL", "MISSPECIFIED", "NOT_TESTABLE",
     "NOT_PREDICTED", "RULES", "size_artefact", "likelihood", "Likelihood", "moves", "verdict_of",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
@@ -129,6 +129,8 @@ NOT_SEPARATED = "candidates not separated"
 #: The baseline's discrepancy is not significant at the larger heaps of the size check: a finite-size
 #: artefact of the diagnosis scale, not missing physics (post.diagnosis_study).
 SIZE_ARTEFACT = "discrepancy not significant at the larger heaps (finite heap size)"
+#: Measured by the size series (post.finite_size): the baseline fits once its heaps are the measured ones' size.
+HEAP_TOO_SMALL = "the simulated heap is too small"
 NAMED = "decisive evidence and better held-out predictions"
 #: The leading candidate is itself rejected by the gate the baseline failed: no candidate fits.
 MISSPECIFIED = "the best candidate does not fit either"

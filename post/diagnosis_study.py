@@ -52,7 +52,7 @@ import numpy as np
 import yaml
 from scipy import stats
 
-from post import config, diagnosis, extensions, heap, measured, repose, restitution, segregation
+from post import config, diagnosis, extensions, finite_size, heap, measured, repose, restitution, segregation
 from post.io import write_json
 from post.liggghts import LiggghtsError
 from post.repose_study import restitution_of
@@ -456,6 +456,8 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
             raise config.TableError(f"{truth_path}: field 'extension': {truth.extension!r} is not a candidate of "
                                     f"{root}/decks/extensions.yaml")
         tables = extensions.apply(tables, exts[truth.extension], truth.value)
+    heap_particles = truth.particles or tables["scale"]["diagnosis"]["particles"]
+    tables = _at_particles(tables, heap_particles)
     n = tables["scale"]["diagnosis"]["replicates"]
     seeds = [SYNTHETIC_SEED_BASE + n * truth.seed + k for k in range(n)]
     wanted = []   # (study, observable, conditions, setting)
@@ -486,6 +488,7 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
                       "value": round(value * factor, 10), "uncertainty": round(u * factor, 10), "unit": write_unit,
                       "basis": f"synthetic: mean of {n} simulations plus instrument noise sd {sd:g} {unit}"})
     doc = {"dataset": truth.dataset, "source": f"synthetic, planted by {truth_path.name} (scale {scale})",
+           **({"heap_particles": heap_particles} if any(st.kind == "heap" for st in settings) else {}),
            "measurements": items}
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
@@ -612,10 +615,20 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                       for s, m in zip(settings_of, ms)],
                                flag_z=thresholds.flag_z)
 
+    # 1a. finite heap size, measured: the baseline's heaps at every size of the scale's series,
+    # extrapolated to the measured heaps' size; the candidates are fitted to what is left
+    heap_settings = [s for s in settings if s.kind == "heap"]
+    series = dscale.get("size_series")
+    size_series = None
+    y_fit, u_fit = y, u
+    if series and heap_settings:
+        size_series = size_series_correction(campaign, tables, e, heap_settings, seeds, runs, settings_of, ms, y, u,
+                                             base, base_samples, data.heap_particles, thresholds)
+        y_fit, u_fit = np.array(size_series["y_corrected"]), np.array(size_series["u_corrected"])
+
     # 1b. finite heap size: the baseline's heap measurements again with the size check's heaps
     size_check = None
-    heap_settings = [s for s in settings if s.kind == "heap"]
-    n_large = dscale.get("size_check_particles")
+    n_large = None if series else dscale.get("size_check_particles")
     if n_large and heap_settings:
         large_tables = _at_particles(tables, n_large)
         large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
@@ -643,10 +656,12 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     for name, ext in exts.items():
         design, point_samples = candidate_design(campaign, tables, e, ext, settings, seeds, heap_seeds, runs,
                                                  proposals=proposals)
-        surrogates = [diagnosis.fit_surrogate(design.points,
-                                              [observable_values(ps, s, m.observable) for ps in point_samples],
-                                              log_x=design.log) for s, m in zip(settings_of, ms)]
-        results.append(diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds))
+        design_values = [[observable_values(ps, s, m.observable) for ps in point_samples]
+                         for s, m in zip(settings_of, ms)]
+        surrogates = [diagnosis.fit_surrogate(design.points, values, log_x=design.log) for values in design_values]
+        correlation = diagnosis.pooled_correlation(design.points, design_values, surrogates, labels)
+        results.append(diagnosis.assess_candidate(name, surrogates, y_fit, u_fit, labels, design, thresholds,
+                                                  correlation=correlation.matrix))
         failed = proposal_failures(design, point_samples, proposals)
         for s, why in failed.items():
             dropped.append({"setting": s.label, "candidate": name, **why})
@@ -656,46 +671,52 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                             log_x=design.log)
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
-                               "design_values": [[observable_values(ps, s, m.observable) for ps in point_samples]
-                                                 for s, m in zip(settings_of, ms)]}
-    decision = diagnosis.name_cause(base, results, thresholds)
+                               "design_values": design_values, "correlation": correlation}
+    # the baseline's chi-square, jointly: its heaps' observables share their seed noise (the mean of
+    # the candidates' pooled correlations; independent when no candidate ran)
+    joint = (np.mean([c["correlation"].matrix for c in per_candidate.values()], axis=0) if per_candidate else None)
+    base_samples_m = [observable_values(base_samples, s, m.observable) for s, m in zip(settings_of, ms)]
+    base = diagnosis.residuals(y, u, base_samples_m, flag_z=thresholds.flag_z, correlation=joint)
+    base_fit = diagnosis.residuals(y_fit, u_fit, base_samples_m, flag_z=thresholds.flag_z, correlation=joint)
+    decision = diagnosis.name_cause(base_fit, results, thresholds)
     if not results and decision.reason == diagnosis.NOT_EXPLAINED:
         decision = dataclasses.replace(decision, reason=NO_CANDIDATE_TRIED)
     if size_check and size_check["artefact"]:
         # the candidates were fitted at the diagnosis scale; what they explain is its finite size
         decision = dataclasses.replace(decision, named_cause=None, reason=diagnosis.SIZE_ARTEFACT)
+    if size_series and size_series["artefact"]:
+        # measured: the baseline fits once its heaps are as large as the measured ones
+        decision = dataclasses.replace(decision, named_cause=FINITE_HEAP_SIZE, reason=diagnosis.HEAP_TOO_SMALL)
     by_name = {r.name: r for r in results}
 
     # 4-5. the named (else leading) candidate's residuals and gain
-    leading = decision.named_cause or (decision.verdicts[0].name if decision.verdicts else None)
+    named_candidate = decision.named_cause if decision.named_cause in by_name else None
+    leading = named_candidate or (decision.verdicts[0].name if decision.verdicts else None)
 
     def fitted_residuals(name):
+        """The candidate at its fit against the data it was fitted to: per-measurement z (posterior
+        predictive), and the verdict of the gate the baseline failed (`ParameterFit.rejected`)."""
         r, sur = by_name[name], per_candidate[name]["surrogates"]
         mean, sd = diagnosis.predictive(sur, r.fit)
-        z = (mean - y) / np.sqrt(u**2 + sd**2)
-        chi2 = float(z @ z)
-        dof = len(y) - 1
-        return {"z": [float(v) for v in z], "prediction": [float(v) for v in mean], "chi2": chi2, "dof": dof,
-                "p_value": _num(float(stats.chi2.sf(chi2, dof))) if dof > 0 else None}
+        z = (mean - y_fit) / np.sqrt(u_fit**2 + sd**2)
+        return {"z": [float(v) for v in z], "prediction": [float(v) for v in mean], "chi2": r.fit.chi2_min,
+                "dof": r.fit.dof, "p_value": _num(r.fit.p_value), "rejected": r.fit.rejected,
+                "discrepancy_tau": r.fit.tau,
+                "reason": diagnosis.MISSPECIFIED if r.fit.rejected else None}
 
     def moved_measurements(name):
         """Indices of the measurements the candidate moves over its range by more than
-        ``min_noise_units`` of their combined noise (measurement and seed-to-seed): the settings it
-        can be held out on."""
-        design = per_candidate[name]["design"]
-        grid = (np.geomspace if design.log else np.linspace)(min(design.points), max(design.points), 61)
-        moved = []
-        for i, sur in enumerate(per_candidate[name]["surrogates"]):
-            mean, _ = sur.predict(grid)
-            if (mean.max() - mean.min()) > thresholds.min_noise_units * math.sqrt(u[i] ** 2 + base.sim_sd[i] ** 2):
-                moved.append(int(ms[i].index))
-        return moved
+        ``min_noise_units`` of their combined noise (`post.diagnosis.moves`)."""
+        moved = diagnosis.moves(per_candidate[name]["surrogates"], u_fit, per_candidate[name]["design"],
+                                thresholds.min_noise_units)
+        return [int(ms[i].index) for i in np.flatnonzero(moved)]
 
     # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
     next_m = None
     ranked = [v.name for v in decision.verdicts]
     if prop_items and ranked:
-        compared = ranked[:2]
+        # an untestable leading candidate: the measurement that would test it, against the baseline
+        compared = ranked[:1] if decision.reason == diagnosis.NOT_TESTABLE else ranked[:2]
         # only the proposals every compared candidate could simulate over its whole design
         usable = [i for i in range(len(prop_items))
                   if all(per_candidate[n]["proposal_surrogates"][i] is not None for n in compared)]
@@ -709,7 +730,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
             for name in compared:
                 sur = [per_candidate[name]["proposal_surrogates"][i] for i in usable]
                 preds[name] = diagnosis.predictive(sur, by_name[name].fit)
-            if len(preds) < 2:   # one candidate tried: separate it from the baseline (its surrogates there)
+            if len(preds) < 2:   # one candidate: separate it from the baseline (its surrogates there)
                 sur = [per_candidate[ranked[0]]["proposal_surrogates"][i] for i in usable]
                 at = [s.predict([per_candidate[ranked[0]]["design"].baseline]) for s in sur]
                 preds["baseline"] = (np.array([m[0] for m, _ in at]), np.array([se[0] for _, se in at]))
@@ -738,15 +759,18 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
     named = decision.named_cause
     gain_src = by_name[leading].heldout if leading else None
+    verdicts = {v.name: v for v in decision.verdicts}
     out = {
         "dataset": data.dataset, "source": data.source, "scale": scale,
         "named_cause": named, "reason": decision.reason,
         "parameter": ({"name": named, "unit": measured.CANDIDATES[named].unit,
                        "value": by_name[named].fit.best,
                        "ci95": [by_name[named].fit.low, by_name[named].fit.high],
-                       "interval_kind": by_name[named].fit.kind} if named else None),
+                       "interval_kind": by_name[named].fit.kind} if named_candidate else None),
         "baseline": {"measurements": measurement_rows(base.z), "chi2": base.chi2, "dof": base.dof,
                      "p_value": base.p_value,
+                     # the decision's gate: against the size-corrected measurements where a series ran
+                     "chi2_fitted_data": base_fit.chi2, "p_value_fitted_data": base_fit.p_value,
                      "flagged": [{"index": int(ms[d.index].index), "observable": ms[d.index].observable,
                                   "conditions": ms[d.index].conditions, "difference": d.difference, "z": d.z,
                                   "sign": d.sign} for d in base.flagged]},
@@ -758,7 +782,20 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                  if gain_src else None),
         "evidence": {r.name: {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
                               "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
-                              "statistic": "log10 Bayes factor against the baseline, uniform prior over the range",
+                              "statistic": "log10 Bayes factor against the baseline, uniform prior over the range, "
+                                           "normalised joint Gaussian likelihood at the fitted discrepancy",
+                              "discrepancy_tau": r.fit.tau, "rejected": r.fit.rejected,
+                              "fit_p_value": _num(r.fit.p_value),
+                              "testable": verdicts[r.name].testable, "untestable": list(verdicts[r.name].untestable),
+                              "unpredicted": list(verdicts[r.name].unpredicted),
+                              "heldout_by_condition": [
+                                  {"condition": c, "moved": bool(mv), "prior_sd_ratio": _num(q), "p_value": _num(pv),
+                                   "log10_density_ratio": _num(ld)}
+                                  for c, mv, q, pv, ld in zip(r.heldout.conditions, r.heldout.moved,
+                                                               r.heldout.prior_sd_ratio, r.heldout.p_condition,
+                                                               r.heldout.log10_density)],
+                              "heldout_log10_score": _num(r.heldout.log10_score) if len(r.heldout.conditions) else None,
+                              "correlation": list(per_candidate[r.name]["correlation"].notes),
                               "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
                               "design": per_candidate[r.name]["design"].describe()
                               + f"; heaps: {len(heap_seeds)} seed(s) per spaced point, {len(seeds)} at the baseline",
@@ -777,6 +814,11 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                      for r in results},
         "candidates_tried": list(exts),
         "size_check": size_check,
+        "size_series": ({k: v for k, v in size_series.items() if k not in ("y_corrected", "u_corrected")}
+                        if size_series else None),
+        "measurements_fitted": {"values": [float(v) for v in y_fit], "uncertainties": [float(v) for v in u_fit],
+                                "what": ("the measurements moved to the diagnosis's heap size (size series)"
+                                         if size_series else "the measurements as given")},
         "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
         "next_measurement": next_m,
         # proposed conditions a candidate's design could not simulate (left out of its ranking)
@@ -798,6 +840,59 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
     return out
+
+
+#: The named cause when the baseline fits once its heaps are as large as the measured ones.
+FINITE_HEAP_SIZE = "finite_heap_size"
+
+
+def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_settings: list[Setting], seeds: list[int],
+                           runs: Path, settings_of: list, ms, y: np.ndarray, u: np.ndarray, base, base_samples: dict,
+                           heap_particles, thresholds) -> dict:
+    """The baseline's heaps at every size of the scale's ``diagnosis.size_series``, each heap
+    measurement's simulated value extrapolated (`post.finite_size`) to the measured heaps' size
+    (``heap_particles``; None: far larger than its grains), the measurements moved by the shift
+    from the diagnosis's size to it (what heaps of the diagnosis's size would show: the candidates
+    are simulated at that size) with the shift's uncertainty added, and the verdict whether heap
+    size alone explains the misfit. Each measurement's row says how much of the baseline's gap the
+    size explains (``share``: shift / gap, with its se)."""
+    dscale = tables["scale"]["diagnosis"]
+    n_diag = dscale["particles"]
+    sizes = sorted(set(dscale["size_series"]) | {n_diag})
+    samples = {n: (_samples(campaign, _at_particles(tables, n), e, heap_settings, seeds, runs,
+                            f"size series, {n} particles") if n != n_diag else base_samples) for n in sizes}
+    y_c, u_c, rows = y.copy(), u.copy(), []
+    for i, (s, m) in enumerate(zip(settings_of, ms)):
+        if s.kind != "heap":
+            continue
+        counts, values = [], []
+        for n in sizes:
+            vals = observable_values(samples[n], s, m.observable)
+            counts += [n] * len(vals)
+            values += list(vals)
+        fit = finite_size.extrapolate(counts, values)
+        shift, se = fit.shift(n_diag, heap_particles)
+        target, target_se = fit.value(heap_particles)
+        gap = float(y[i] - base.sim_mean[i])
+        y_c[i] = y[i] - shift
+        u_c[i] = math.hypot(u[i], se)
+        rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
+                     "measured": float(y[i]), "simulated": float(base.sim_mean[i]), "residual": -gap,
+                     "at_target": target, "at_target_se": target_se, "shift": shift, "shift_se": se,
+                     "share": shift / gap if gap else None, "share_se": se / abs(gap) if gap else None,
+                     "slope_per_inverse_cube_root": fit.slope, "lack_of_fit_p": _num(fit.lack_of_fit_p),
+                     "sizes": [int(n) for n in fit.sizes], "means": [float(v) for v in fit.means],
+                     "heaps": [int(c) for c in fit.counts]})
+    corrected = diagnosis.residuals(y_c, u_c, [observable_values(base_samples, s, m.observable)
+                                               for s, m in zip(settings_of, ms)], flag_z=thresholds.flag_z)
+    verdict = finite_size.size_verdict(base.p_value, corrected.p_value, rows, thresholds.discrepancy_p)
+    return {"particles": n_diag, "sizes": sizes, "target_particles": heap_particles,
+            "target": ("the measured heaps' stated size" if heap_particles else
+                       "not stated: a heap far larger than its grains (N^-1/3 -> 0)"),
+            "form": "m(N) = m_inf + b N^(-1/3), least squares over every heap (post.finite_size)",
+            "measurements": rows, "chi2_corrected": corrected.chi2, "p_value_corrected": corrected.p_value,
+            "moved": verdict.moved, "artefact": verdict.artefact,
+            "y_corrected": [float(v) for v in y_c], "u_corrected": [float(v) for v in u_c]}
 
 
 def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs: Path,
@@ -1155,6 +1250,20 @@ def report(d: dict) -> str:
         for r in sc["measurements"]:
             lines.append(f"| {r['index']} | {r['observable']} | {r['simulated']:.5g} | {r['simulated_large']:.5g} | "
                          f"{r['shift']:+.3g} ({r['shift_se']:.2g}) | {r['z']:+.2f} | {r['z_large']:+.2f} |")
+    ss = d.get("size_series")
+    if ss:
+        lines += ["", f"Finite heap size, measured: the baseline's heaps at {', '.join(map(str, ss['sizes']))} particles, "
+                      f"{ss['form']}, extrapolated to the measured heaps ({ss['target']}). Moved there, the "
+                      f"measurements give the baseline chi2 {ss['chi2_corrected']:.2f}, p = {ss['p_value_corrected']:.3g}"
+                      + (": the simulated heap is too small." if ss["artefact"] else
+                         "; the candidates are fitted to the measurements so moved."), "",
+                  "| # | observable | simulated | at the measured size (se) | shift (se) | share of the gap (se) | lack of fit p |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in ss["measurements"]:
+            share = "n/a" if r["share"] is None else f"{r['share']:.2f} ({r['share_se']:.2f})"
+            lof = "n/a" if r["lack_of_fit_p"] is None else f"{r['lack_of_fit_p']:.3g}"
+            lines.append(f"| {r['index']} | {r['observable']} | {r['simulated']:.5g} | {r['at_target']:.5g} "
+                         f"({r['at_target_se']:.2g}) | {r['shift']:+.3g} ({r['shift_se']:.2g}) | {share} | {lof} |")
     elif d.get("size_check") is None:
         lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",
@@ -1162,12 +1271,19 @@ def report(d: dict) -> str:
               f"moves: the measurements (#) the candidate moves by more than {d['thresholds']['min_noise_units']:g} "
               "unit(s) of noise over its range; "
               "one moved setting leaves nothing to hold out.", "",
-              "| candidate | fitted value | 95 % interval | chi2 fitted | moves | log10 BF | held-out gain |",
-              "|---|---|---|---|---|---|---|"]
+              "fits: the candidate's own chi-square at its fit passes the gate the baseline failed; tau: the "
+              "fitted model discrepancy (noise units) the evidence and interval are taken at; testable: every "
+              "condition it moves is predicted from the others (untestable ones named).", "",
+              "| candidate | fitted value | 95 % interval | chi2 fitted (p) | fits | tau | moves | testable | log10 BF | held-out gain |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for name, ev in sorted(d["evidence"].items(), key=lambda kv: -kv[1]["log10_marginal"]):
         gain = "n/a" if ev["heldout_gain"] is None else f"{ev['heldout_gain']:.2f}"
+        fit_p = "n/a" if ev.get("fit_p_value") is None else f"{ev['fit_p_value']:.2g}"
+        testable = "yes" if ev.get("testable") else ("no (" + ", ".join(map(str, ev.get("untestable") or [])) + ")"
+                                                     if ev.get("untestable") else "no")
         lines.append(f"| {name} | {ev['value']:.4g} | [{ev['ci95'][0]:.4g}, {ev['ci95'][1]:.4g}] "
-                     f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} | {', '.join(map(str, ev['moves'])) or '-'} | "
+                     f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} ({fit_p}) | {'no' if ev.get('rejected') else 'yes'} | "
+                     f"{ev.get('discrepancy_tau', 0.0):.2g} | {', '.join(map(str, ev['moves'])) or '-'} | {testable} | "
                      f"{ev['log10_bayes']:+.2f} | {gain} |")
     if d["gain"]:
         g = d["gain"]

@@ -395,12 +395,15 @@ class Measurement:
 
 @dataclass(frozen=True)
 class MeasuredData:
-    """A validated measured-data file."""
+    """A validated measured-data file. ``heap_particles``: how many grains a measured heap holds
+    (None: not stated, a laboratory heap taken as far larger than its grains; the diagnosis's
+    finite-size series extrapolates to it, `post.finite_size`)."""
 
     path: Path
     dataset: str
     source: str
     measurements: tuple[Measurement, ...]
+    heap_particles: int | None = None
 
     def of_study(self, study: str) -> tuple[Measurement, ...]:
         return tuple(m for m in self.measurements if m.study == study)
@@ -417,6 +420,7 @@ class Truth:
     seed: int
     conditions: dict[str, tuple]
     observables: tuple[str, ...] = DEFAULT_TRUTH_OBSERVABLES
+    particles: int | None = None
 
     @property
     def candidate(self) -> Candidate | None:
@@ -671,7 +675,7 @@ def load_measured(path: str | Path, root: str | Path = ".") -> MeasuredData:
               for m, f, p in dataset_problems(loaded)]
     if lines:
         raise MeasuredDataError("\n".join(lines))
-    return MeasuredData(path, data["dataset"], data["source"], tuple(loaded))
+    return MeasuredData(path, data["dataset"], data["source"], tuple(loaded), data.get("heap_particles"))
 
 
 # --------------------------------------------------------------------------- truth files
@@ -728,7 +732,8 @@ def load_truth(path: str | Path, root: str | Path = ".") -> Truth:
     extension = None if data["extension"] == NO_EXTENSION else data["extension"]
     value = None if data["value"] is None else float(data["value"])
     observables = tuple(data.get("observables", DEFAULT_TRUTH_OBSERVABLES))
-    return Truth(path, data["dataset"], extension, value, data["seed"], conditions, observables)
+    return Truth(path, data["dataset"], extension, value, data["seed"], conditions, observables,
+                 data.get("particles"))
 
 
 # --------------------------------------------------------------------------- command line

@@ -9,6 +9,10 @@ required: [dataset, source, measurements]
 properties:
   dataset: {type: string, pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$", description: "a name usable in a path"}
   source: {type: string, minLength: 1}
+  heap_particles:
+    type: integer
+    minimum: 10
+    description: "grains in a measured heap (a synthetic dataset's simulated heaps); absent: not stated, taken as far larger than its grains"
   measurements:
     type: array
     minItems: 1

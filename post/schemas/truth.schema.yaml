@@ -10,6 +10,10 @@ properties:
   extension: {type: string, description: "a candidate's name, or none"}
   value: {type: [number, "null"], description: "the candidate's parameter; null for none"}
   seed: {type: integer, minimum: 0}
+  particles:
+    type: integer
+    minimum: 10
+    description: "particles per synthetic heap (default: the scale's diagnosis.particles); the synthetic file states it as heap_particles"
   conditions:
     type: object
     minProperties: 1

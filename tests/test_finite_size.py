@@ -1,0 +1,71 @@
+"""post.finite_size: the heap-size series' fit, its extrapolation and the finite-size verdict, on
+planted series (a known line in N^(-1/3) plus Gaussian seed noise, generated here)."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from post import finite_size as fs
+
+SIZES = (6000, 12000, 24000)
+
+
+def series(rng, m_inf=32.0, slope=-130.0, sd=0.9, seeds=3, sizes=SIZES):
+    n = np.repeat(sizes, seeds)
+    return n, m_inf + slope * n ** (-1 / 3) + rng.normal(0.0, sd, len(n))
+
+
+def test_the_extrapolation_covers_the_planted_limit_at_its_nominal_rate():
+    rng = np.random.default_rng(1)
+    draws, covered, covered_shift = 400, 0, 0
+    for _ in range(draws):
+        n, v = series(rng)
+        e = fs.extrapolate(n, v)
+        value, se = e.value(None)
+        q = sps.t.ppf(0.975, e.dof)
+        covered += abs(value - 32.0) <= q * se
+        shift, se_s = e.shift(6000, 12000)
+        covered_shift += abs(shift - (-130.0) * (12000 ** (-1 / 3) - 6000 ** (-1 / 3))) <= q * se_s
+    print(f"\nlimit inside its 95 % t interval in {covered}/{draws}; the 6000 -> 12,000 shift in {covered_shift}/{draws}")
+    # nominal 95 %: at least 92 % of 400 (P(fewer) about 0.006 at the nominal rate)
+    assert covered >= 0.92 * draws and covered_shift >= 0.92 * draws
+
+
+def test_the_shift_to_a_heap_of_the_same_size_is_zero():
+    rng = np.random.default_rng(2)
+    e = fs.extrapolate(*series(rng))
+    assert e.shift(6000, 6000) == (0.0, 0.0)
+    assert e.value(6000)[0] == pytest.approx(e.intercept + e.slope * 6000 ** (-1 / 3))
+
+
+def test_a_series_of_two_sizes_or_without_replicates_is_refused():
+    rng = np.random.default_rng(3)
+    with pytest.raises(ValueError, match="at least three heap sizes"):
+        fs.extrapolate(*series(rng, sizes=(6000, 12000)))
+    with pytest.raises(ValueError, match="two or more seeds"):
+        fs.extrapolate(*series(rng, seeds=1))
+    with pytest.raises(ValueError, match="NaN"):
+        fs.extrapolate([6000, 6000, 12000, 24000], [1.0, math.nan, 2.0, 3.0])
+
+
+def test_a_curved_series_fails_its_lack_of_fit_test():
+    rng = np.random.default_rng(4)
+    n = np.repeat((3000, 6000, 12000, 24000), 4)
+    t = n ** (-1 / 3)
+    v = 30.0 + 4e4 * (t - 0.045) ** 2 + rng.normal(0.0, 0.1, len(n))   # strongly curved in N^(-1/3)
+    assert fs.extrapolate(n, v).lack_of_fit_p < 0.01
+    straight = fs.extrapolate(*series(rng, sizes=(3000, 6000, 12000, 24000), seeds=4))
+    assert straight.lack_of_fit_p > 0.001
+
+
+def test_the_verdict_needs_a_significant_shift_towards_the_measurement():
+    towards = [{"shift": 3.0, "shift_se": 0.6, "residual": -6.0}]
+    away = [{"shift": -3.0, "shift_se": 0.6, "residual": -6.0}]
+    noisy = [{"shift": 3.0, "shift_se": 2.0, "residual": -6.0}]
+    assert fs.size_verdict(1e-6, 0.2, towards, 0.01).artefact
+    assert not fs.size_verdict(1e-6, 0.2, away, 0.01).artefact
+    assert not fs.size_verdict(1e-6, 0.2, noisy, 0.01).artefact      # a larger p from noise alone
+    assert not fs.size_verdict(1e-6, 0.001, towards, 0.01).artefact  # still discrepant when corrected
+    assert not fs.size_verdict(0.3, 0.5, towards, 0.01).artefact     # nothing to explain
