@@ -209,9 +209,10 @@ def test_a_pair_with_a_candidate_that_moves_nothing_recovers_the_other(diagnosed
     assert low <= PLANTED_EXPONENT <= high
     ext = yaml.safe_load((work / "decks" / "extensions.yaml").read_text())["candidates"]
     assert pair["ci95"]["pp_restitution"] == pytest.approx(ext["pp_restitution"]["range"])   # unconstrained
-    # no decisive evidence from the idle parameter (tests/test_diagnosis_statistics.py: the variance
-    # of an effect estimated as zero lowers the chi2 a little)
-    assert 0.0 <= pair["log10_bayes_over_each"]["speed_dependent_restitution"] < 1.0
+    # no decisive evidence from the idle parameter: the normalised likelihood charges the idle effect's
+    # variance, so the pair is the other candidate alone to within the grids' rounding
+    # (tests/test_diagnosis_statistics.py)
+    assert abs(pair["log10_bayes_over_each"]["speed_dependent_restitution"]) < 0.5
     assert pair["chi2"] <= d["evidence"]["speed_dependent_restitution"]["chi2_fitted"] + 0.5
     assert pair["additivity_checked"]
     assert pair["n_dem_runs"] > 0                        # the drops at the fitted exponent are new
