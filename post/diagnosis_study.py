@@ -44,6 +44,7 @@ import json
 import math
 import os
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,7 +53,7 @@ import numpy as np
 import yaml
 from scipy import stats
 
-from post import config, diagnosis, extensions, finite_size, heap, measured, repose, restitution, segregation
+from post import bank, config, diagnosis, extensions, finite_size, heap, measured, repose, restitution, segregation
 from post.io import write_json
 from post.liggghts import LiggghtsError
 from post.repose_study import restitution_of
@@ -171,7 +172,8 @@ def drop_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, run
         bead.pop("cohesion_energy_density", None)
     context = restitution.drop_context(bead, base, e, drop, contact)
     key = _key("drop", context, ("drop.in.j2", "_contact.j2"))
-    payload = {"bead": bead, "base": base, "e": e, "drop": drop, "contact": contact}
+    payload = {"bead": bead, "base": base, "e": e, "drop": drop, "contact": contact, "label": setting.label,
+               "seed": seed}
     return Job("drop", key, str(runs_root / "drops" / key[:16]), payload)
 
 
@@ -224,8 +226,16 @@ def prepare(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs
 
 def _measure_heap(workdir: Path, payload: dict) -> dict:
     positions, radii, types = repose.read_dump(workdir / "final.vtk")
+    return measure_heap_state(positions, radii, types, payload, f"{payload['label']} seed {payload['seed']} ({workdir})")
+
+
+def measure_heap_state(positions: np.ndarray, radii: np.ndarray, types: np.ndarray, payload: dict, where: str) -> dict:
+    """A settled heap's observables (base units) from its particles: ``positions`` (N, 3) m,
+    ``radii`` (N,) m, ``types`` (N,) LIGGGHTS types (1-based, in the order of the payload's
+    ``context["types"]``); the payload's ``disagreement_deg``, ``cut_fraction``, ``composition`` and
+    ``sand`` say how it is read. Raises `DegenerateRun` (naming ``where``) for a heap without a
+    slope or a core."""
     result = repose.measure_repose(positions, radii, disagreement_threshold_deg=payload["disagreement_deg"])
-    where = f"{payload['label']} seed {payload['seed']} ({workdir})"
     if result.no_slope:
         raise DegenerateRun(f"{where}: the heap has no slope ({result.no_slope_reason}); its angles are no "
                             "measurement: raise diagnosis.particles in the scale")
@@ -236,7 +246,8 @@ def _measure_heap(workdir: Path, payload: dict) -> dict:
     names = list(payload["composition"])
     if len(names) > 1:
         in_heap = repose.split_heap(positions, radii)
-        is_sand = types[in_heap] == names.index(payload["sand"]) + 1
+        # the deck's own type order (the context's), not a mapping's key order
+        is_sand = types[in_heap] == payload["context"]["types"].index(payload["sand"]) + 1
         seg = segregation.analyse_heap(positions[in_heap], radii[in_heap], is_sand, cut_fraction=payload["cut_fraction"])
         plan = seg["plan_view"]
         out.update(sand_fraction_inner=plan["sand_fraction_inner"], sand_fraction_outer=plan["sand_fraction_outer"],
@@ -258,20 +269,40 @@ def execute(job: Job) -> tuple[dict, bool]:
     if done.exists():
         previous = json.loads(done.read_text())
         if previous.get("key") == job.key:
+            if "bank" not in previous and (job.kind == "drop" or (workdir / "heap.json").exists()):
+                # a run finished before runs carried their bank entry: add it (no new run)
+                cost = _heap_cost(workdir) if job.kind == "heap" else {}
+                previous["bank"] = bank.entry_of(job, previous["observables"], cost)
+                tmp = workdir / ".observables.json.tmp"
+                tmp.write_text(json.dumps(previous, indent=2))
+                os.replace(tmp, done)
             return previous["observables"], False
+    banked = bank.lookup(job)
+    if banked is not None:   # run once, kept in the repository's run bank (post.bank)
+        return banked, False
     workdir.mkdir(parents=True, exist_ok=True)
     p = job.payload
     if job.kind == "drop":
         result = restitution.simulate_drop(workdir, p["bead"], p["base"], p["e"], p["drop"], p["contact"])
         obs = {"rebound_height": result.rebound_height_m}
+        cost = {"core_s": float(result.wall_time_s)}
     else:
         heap.run_heap(workdir, p["context"], p["funnel"], p["min_insert_fraction"])
         obs = _measure_heap(workdir, p)
+        cost = _heap_cost(workdir)
     tmp = workdir / ".observables.json.tmp"
-    tmp.write_text(json.dumps({"key": job.key, "observables": obs}, indent=2))
+    # the bank's entry rides along: `python -m post.bank add --runs DIR` keeps it in the repository
+    tmp.write_text(json.dumps({"key": job.key, "observables": obs, "bank": bank.entry_of(job, obs, cost)}, indent=2))
     os.replace(tmp, done)
     (workdir / FAILED).unlink(missing_ok=True)
     return obs, True
+
+
+def _heap_cost(workdir: Path) -> dict:
+    """A finished heap's cost from its heap.json: core-seconds (wall time x ranks), steps, particles."""
+    h = json.loads((Path(workdir) / "heap.json").read_text())
+    return {"core_s": float(h["wall_time_s"]) * int(h.get("ranks", 1)), "steps": h["steps"],
+            "n_inserted": h["n_inserted"], "n_on_base": h["n_on_base"]}
 
 
 #: A tolerated failure's record in its run directory (never ``observables.json``: it is no result).
@@ -316,10 +347,10 @@ class MissingRuns(RuntimeError):
 
 def is_cached(job: Job, failures_count: bool = False) -> bool:
     """Whether ``job``'s directory holds a finished run of the same deck (``failures_count``: or a
-    recorded tolerated failure of it)."""
+    recorded tolerated failure of it), or the run bank holds it (`post.bank`)."""
     names = ("observables.json", FAILED) if failures_count else ("observables.json",)
     return any((Path(job.workdir) / n).exists() and json.loads((Path(job.workdir) / n).read_text()).get("key") == job.key
-               for n in names)
+               for n in names) or bank.lookup(job) is not None
 
 
 class Campaign:
