@@ -82,6 +82,11 @@ def load_yaml(path: str | Path) -> Any:
         raise TableError(f"{path}: YAML syntax error{where}: {problem}") from None
 
 
+def schema(name: str) -> dict:
+    """The schema ``post/schemas/<name>.schema.yaml`` as a mapping."""
+    return _schema(name)
+
+
 def _schema(name: str) -> dict:
     text = resources.files("post.schemas").joinpath(f"{name}.schema.yaml").read_text()
     return yaml.load(text, Loader=_Loader)

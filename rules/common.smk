@@ -3,7 +3,15 @@ import os
 import sys
 
 from post.config import TableError, load_tables
+from post.tables import schema as load_table_schema
 from post.equivalence_study import bisect_variants, pair_rule_variants, powered_variant, sweep_variants
+
+# An unknown --config key (a typo: scael=smoke) would be ignored and plan the default run: refused.
+_ALLOWED = load_table_schema("workflow_config")["properties"]
+_UNKNOWN = sorted(set(config) - set(_ALLOWED))
+if _UNKNOWN:
+    sys.exit(f"Error in --config: unknown key(s) {', '.join(_UNKNOWN)}; allowed: "
+             + "; ".join(f"{k} ({v['description']})" for k, v in _ALLOWED.items()))
 
 SCALE = config.get("scale", "default")
 try:

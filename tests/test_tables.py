@@ -137,3 +137,17 @@ def test_the_default_target_diagnoses_the_papers_data_where_the_scale_says(proje
                           timeout=120)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "diagnosis/paper/diagnosis.json" not in proc.stdout
+
+
+@pytest.mark.parametrize("key", ["scael=smoke", "mesured=decks/measured/paper.yaml"])
+def test_an_unknown_config_key_stops_the_dry_run_naming_the_allowed_keys(tmp_path, key):
+    """A mistyped --config key would be ignored and plan the default multi-hour run: refused when
+    the Snakefile is parsed, with the key and the allowed keys named, nothing planned or written."""
+    copy_project(tmp_path)
+    proc = subprocess.run([sys.executable, "-m", "snakemake", "-n", "--cores", "1", "--config", key],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert f"unknown key(s) {key.split('=')[0]}" in out
+    assert all(k in out for k in ("scale", "measured", "truth", "candidates"))
+    assert "Job stats" not in out and not (tmp_path / "results").exists()
