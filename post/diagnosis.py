@@ -39,59 +39,65 @@ uncertainties are those of `post.measured.Measurement` (``value_si``, ``uncertai
      (number of coefficients + 1) design points and one replicated point are required, so that
      the lack of fit of the polynomial is tested (``lack_of_fit_p``, an F test of the point means'
      scatter about it against the within-point spread).
-   * Fit (`fit_parameter`): chi2(x) = sum_i r_i(x)**2 / V_i(x) over the measurements held in the
-     fit, r_i = f_i(x) - y_i and V_i = u_i**2 + se_i(x)**2 (measurement variance plus the
-     surrogate's prediction variance), profiled over a fine grid of the range; L(x) ~ exp(-chi2/2).
-     The Gaussian normalisation prod V_i(x)**-1/2 is left out of L: it depends on x only through
-     the surrogate's standard error, which is set by where the design put its runs (largest at the
-     design's ends), not by the physics, and keeping it would pull the fit and the evidence away
-     from the range's ends, where the baseline often sits (on the tests' planted truth at a flat
-     range end: one-sided intervals in 72 % of 300 datasets with it, 85 % without). The interval
-     at ``confidence`` is where chi2 is within the chi2_1 quantile (3.84 for 95 %) of its
-     minimum; it is one-sided ("lower bound"/"upper bound") when it reaches an end of the range.
-     The profile treats each surrogate's error as independent from one x to the next, which it is
-     not (one polynomial's coefficients): where the true response is flat, the fit absorbs part of
-     that error, so a truth at a flat range end is inside fewer intervals than the nominal level
-     (85 % above with 4 seeds per design point; 95 % with 64).
-   * Evidence (`evidence`): the Bayes factor of the candidate against the baseline,
-     BF = integral L(x) pi(x) dx / L(x_0), pi uniform over the range (on the design's scale: in
-     log x for a log-spaced design), x_0 the baseline value (the baseline is the candidate's model at
-     x_0, through the same surrogates), reported as log10 BF. A Bayes factor because it penalises
-     the extra parameter by the prior range automatically: a parameter that can be tuned over a
-     wide range to fit anything pays log10(posterior width / range), while a chi-square difference
-     rewards any free parameter, and an information criterion charges a fixed penalty per parameter
-     whatever its range. Two candidates are compared by their marginal likelihoods, integral L pi dx
-     (``log10_marginal``), in which no candidate's surrogate at the baseline enters: that
-     surrogate's error, largest at a design's end and amplified by a large misfit, is common to
-     numerator and denominator of one candidate's BF but not shared between candidates (two
-     candidates of identical physics, planted: 3.5 apart in log10 BF, 0.4 in log10 marginal).
-   * Held-out prediction (`heldout_rmse`): measurements held out of a fit (by condition,
-     `held_in_by_condition`) are predicted by the baseline and by the fitted candidate (the
-     posterior predictive mean over the grid, standardised by the measurement's and the
-     simulation's noise, not by the parameter's spread, which would reward a vague prediction);
-     the root mean square of their standardised residuals for each, and the gain ratio
-     baseline / fitted. `cross_validated` holds out each condition in turn, so every measurement
-     is predicted by a fit that never saw its condition; `assess_candidate`, what the workflow
-     runs, takes the parameter and the evidence from every measurement and the held-out gain
-     from that leave-one-condition-out prediction.
+   * Likelihood (`likelihood`, `Likelihood`): measurement i at parameter x is y_i = f_i(x) + e_i + d_i,
+     e ~ N(0, U + S(x)) with U = diag(u**2) and S(x) the surrogates' prediction covariance (their
+     standard errors, correlated where two quantities are read off the same heaps: the pooled
+     residual correlation of the design's runs, `pooled_correlation`; independent across settings
+     and where a setting's runs give no positive-definite estimate), and d ~ N(0, tau**2 U) a model
+     discrepancy in noise units. -2 ln L is the normalised Gaussian's, ln det included: the
+     surrogate's uncertainty is marginalised (added to the covariance and paid for in the
+     determinant), not divided in, so a candidate gains nothing where its surrogate is least
+     certain (the range's ends). Gaussian, not Student t: the measurement uncertainties are stated
+     standard uncertainties, and the heavier tails a misfit needs are the discrepancy's to carry.
+   * The discrepancy tau is the one that maximises the candidate's marginal likelihood over its
+     prior (type II maximum likelihood on a grid, `TAU_GRID`). A candidate that removes the misfit
+     has tau = 0 and is judged as the noise allows; one that removes little of it keeps a large
+     tau, which damps what its surrogate's seed noise can fake under a large misfit (an idle
+     candidate on the paper-like layout of tests/test_diagnosis_calibration.py: decisive in 0 of
+     300 draws, median log10 BF -0.01; the previous rule, unnormalised and without tau, gave it
+     decisive evidence in 92 of the same 300, median 0.63: benchmarks/idle_candidate_rules.py).
+   * Fit (`fit_parameter`): the profile of -2 ln L at that tau over a fine grid of the range; the
+     interval at ``confidence`` is where it is within the chi2_1 quantile (3.84 for 95 %) of its
+     minimum, one-sided when it reaches an end of the range. A candidate that fits badly gets a
+     wider interval (its tau), not a false precision: coverage is tested with a discrepancy no
+     candidate has (tests/test_diagnosis_calibration.py). Whether the candidate fits at all is the
+     generalised chi-square r' (U + S)^-1 r at its best fit without discrepancy, on held-in - 1
+     degrees of freedom, against the gate the baseline failed (``rejected``).
+   * Evidence (`evidence`): the Bayes factor of the candidate against the baseline at the fitted
+     tau, BF = integral L(x) pi(x) dx / L(x_0), pi uniform over the range (on the design's scale),
+     x_0 the baseline value through the same surrogates; reported as log10 BF. The Bayes factor
+     penalises the extra parameter by its prior range. Candidates are compared by their marginal
+     likelihoods (``log10_marginal``, normalised, so comparable on the same measurements).
+   * Held-out prediction (`cross_validated`): each condition held out in turn, predicted from the
+     fit to the others. Reported: the RMS of standardised residuals of baseline and fitted
+     candidate and their ratio (the gain; the parameter's spread is not in these denominators, as
+     the RMS of z is no proper score), and, per condition, the proper scores: the log10
+     predictive density ratio (the parameter's spread included), the chi-square p-value of the
+     condition's measurements under the predictive distribution, and the posterior sd of the
+     parameter from the others over its prior sd (1: the others say nothing; the prediction is the
+     prior's, and its quality would be the range's, not the data's).
 
-3. The named cause (`name_cause`): when the baseline's chi-square p-value is at or above
-   ``discrepancy_p``: none, "no significant discrepancy". Otherwise the candidates with decisive
-   evidence (log10 BF >= ``decisive_log10_bayes``) whose held-out gain is at least
-   ``min_heldout_gain``; none of them: "not explained by any candidate"; the best of them (largest
-   marginal likelihood) is named unless its Bayes factor over the runner-up is below
-   ``decisive_log10_bayes`` ("candidates not separated": the data cannot tell them apart, and
-   `next_measurement` says what would). The thresholds are stated once, in decks/diagnosis.yaml
-   (`load_thresholds`).
+3. The named cause (`name_cause`, `RULES`): none when the baseline's chi-square p-value is at or
+   above ``discrepancy_p``. Otherwise the leading candidate (largest marginal likelihood) is named
+   only if it meets every rule: it fits (not rejected by the gate the baseline failed: else
+   MISSPECIFIED, "the best candidate does not fit either"); its evidence is decisive (log10 BF >=
+   ``decisive_log10_bayes``); it is testable (it moves some condition, and each condition it moves
+   is predicted from the others with a posterior sd at most ``max_prior_sd_ratio`` of the
+   prior's: else NOT_TESTABLE, "consistent but not testable with these data"); it predicts every
+   held-out condition (p >= ``discrepancy_p``) and gains at least ``min_heldout_gain`` (else
+   NOT_PREDICTED); and it beats every other candidate with decisive evidence by at least
+   ``decisive_log10_bayes`` in marginal likelihood (else NOT_SEPARATED: `next_measurement` says
+   what would separate them). The thresholds are stated once, in decks/diagnosis.yaml
+   (`load_thresholds`); each rule is shown to be needed by a test that names with it removed.
 
 5. Two candidates together (`fit_pair`, `python -m post.diagnosis_pair`): when two candidates each
    remove a different part of the misfit, the pair's prediction is the first's surrogate plus the
    second's effect from its own baseline (`pair_predictions`; additivity is a hypothesis, tested by
    DEM runs at the fitted pair), fitted, weighed and held out as one candidate is, on a 2-d grid.
-   The second's effect carries its estimation variance, which is largest far from its baseline: a
-   second candidate that moves nothing still lowers the pair's chi2 a little and raises its
-   marginal likelihood by up to about log10 0.6 (measured, tests/test_diagnosis_statistics.py),
-   the same limitation as a single candidate's surrogate error at a design's end.
+   The second's effect carries its estimation variance, which is largest far from its baseline; the
+   normalised likelihood charges for it, so a second candidate that moves nothing leaves the
+   pair's marginal likelihood the first's alone to within a tenth of a log10 unit (measured,
+   tests/test_diagnosis_statistics.py).
 
 4. What to measure next (`next_measurement`): at each condition the workflow can simulate, the
    difference of the two leading candidates' predictions divided by the combined noise (the
