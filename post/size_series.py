@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from post import config, diagnosis_study as ds, measured
+from post import bank, config, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
 
 __all__ = ["series_jobs", "run_series", "main"]
@@ -46,17 +46,19 @@ def series_jobs(tables: dict, restitution_e: dict, settings: list, particles: li
 
 
 def _cost(job: ds.Job) -> dict:
-    summary = Path(job.workdir) / "heap.json"
-    if not summary.exists():
-        return {}
-    h = json.loads(summary.read_text())
-    return {"core_s": float(h["wall_time_s"]) * int(h.get("ranks", 1)), "steps": h["steps"],
-            "n_inserted": h["n_inserted"], "n_on_base": h["n_on_base"]}
+    """The heap's cost: from its run directory, else from its bank entry (a banked heap ran elsewhere)."""
+    if (Path(job.workdir) / "heap.json").exists():
+        return ds._heap_cost(Path(job.workdir))
+    root = bank.enabled(None)
+    path = bank.entry_path(root, job.kind, bank.bank_key(job)) if root else None
+    return json.loads(path.read_text()).get("cost", {}) if path and path.exists() else {}
 
 
 def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, out: Path,
-               particles: list[int] | None = None, n_seeds: int | None = None, workers: int = 1) -> pd.DataFrame:
-    """Run (or take from the cache) every heap of the series; write and return the table."""
+               particles: list[int] | None = None, n_seeds: int | None = None, workers: int = 1,
+               only: list[int] | None = None) -> pd.DataFrame:
+    """Run (or take from the cache) every heap of the series; write and return the table.
+    ``only``: run the heaps of these counts alone; the others enter the table where cached."""
     data = measured.load_measured(measured_path, root)
     tables, _, e = ds._setup(root, scale, restitution_csvs)
     dscale = tables["scale"]["diagnosis"]
@@ -82,7 +84,7 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
     for stub, job in jobs:
         if ds.is_cached(job):
             record(stub, job, ds.execute(job)[0])
-        else:
+        elif only is None or stub["particles"] in only:
             todo.append((stub, job))
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
@@ -94,6 +96,70 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
         for stub, job in todo:
             record(stub, job, ds.execute(job)[0])
     return pd.DataFrame(rows).sort_values(["rubber_fraction", "particles", "seed"])
+
+
+#: The observables a series is fitted for (a heap's; the segregation ones where the heap is a mixture).
+FITTED = ("angle_lab", "angle_slicing", "angle_conefit", "heap_height", "base_radius", "sand_fraction_inner",
+          "sand_fraction_outer", "Cs")
+
+
+def fit_table(table: pd.DataFrame, target=None) -> pd.DataFrame:
+    """Per setting and observable of a series table (`run_series`), the extrapolation
+    (`post.finite_size.extrapolate`): the value at ``target`` particles (None: the large-heap limit)
+    and the shifts from each simulated size to it, with standard errors and the lack-of-fit p."""
+    rows = []
+    for setting, group in table.groupby("setting", sort=False):
+        for name in FITTED:
+            if name not in group or group[name].isna().all():
+                continue
+            fit = finite_size.extrapolate(group["particles"].to_numpy(), group[name].to_numpy())
+            value, se = fit.value(target)
+            row = {"setting": setting, "observable": name, "heaps": int(len(group)),
+                   "sizes": " ".join(str(int(n)) for n in fit.sizes),
+                   "means": " ".join(f"{m:.6g}" for m in fit.means), "target_particles": target or "limit",
+                   "at_target": value, "at_target_se": se, "slope_per_inverse_cube_root": fit.slope,
+                   "residual_sd": fit.residual_sd, "dof": fit.dof, "lack_of_fit_p": fit.lack_of_fit_p}
+            for n in fit.sizes:
+                shift, shift_se = fit.shift(int(n), target)
+                row[f"shift_from_{int(n)}"], row[f"shift_from_{int(n)}_se"] = shift, shift_se
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def plot_series(table: pd.DataFrame, fits: pd.DataFrame, path: Path, observables=("angle_lab", "angle_slicing")) -> None:
+    """Each heap's value against N^(-1/3) (dots), the fitted line down to the limit (0) and the
+    extrapolated value with its 95 % band; one panel per setting and observable."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from scipy import stats
+
+    panels = [(s, o) for s in table["setting"].unique() for o in observables if o in table and table[o].notna().any()]
+    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.4), squeeze=False)
+    for ax, (setting, name) in zip(axes.flat, panels):
+        g = table[table["setting"] == setting]
+        t = finite_size.size_variable(g["particles"].to_numpy())
+        ax.plot(t, g[name], "o", ms=4, label="heaps")
+        f = fits[(fits["setting"] == setting) & (fits["observable"] == name)].iloc[0]
+        fit = finite_size.extrapolate(g["particles"].to_numpy(), g[name].to_numpy())
+        grid = np.linspace(0.0, t.max() * 1.05, 50)
+        ax.plot(grid, fit.intercept + fit.slope * grid, "-", lw=1, label="m_inf + b N^-1/3")
+        q = stats.t.ppf(0.975, fit.dof)
+        x0 = float(finite_size.size_variable([None if f["target_particles"] == "limit" else f["target_particles"]])[0])
+        ax.errorbar([x0], [f["at_target"]], yerr=[q * f["at_target_se"]], fmt="s", color="C3", capsize=3,
+                    label=f"at {f['target_particles']}: {f['at_target']:.3g} +- {q * f['at_target_se']:.2g} (95 %)")
+        for n_size in np.unique(g["particles"]):
+            ax.annotate(f"{int(n_size)}", (float(n_size) ** (-1.0 / 3.0), float(g[g["particles"] == n_size][name].min())),
+                        textcoords="offset points", xytext=(0, -12), ha="center", fontsize=7)
+        ax.set_xlabel("N^(-1/3) (particles written below each size)", fontsize=8)
+        ax.set_ylabel(name, fontsize=8)
+        ax.set_title(setting, fontsize=9)
+        ax.legend(fontsize=7)
+        ax.tick_params(labelsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -109,10 +175,30 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--particles", type=int, nargs="+")
     r.add_argument("--seeds", type=int)
     r.add_argument("--workers", type=int, default=1)
+    r.add_argument("--only", type=int, nargs="+", help="run only these counts now (the others are taken if cached)")
+    f = sub.add_parser("fit", help="extrapolate a series table (one row a heap) and draw it")
+    f.add_argument("--table", type=Path, required=True)
+    f.add_argument("--out", type=Path, required=True, help="CSV of the extrapolations")
+    f.add_argument("--figure", type=Path)
+    f.add_argument("--target", type=int, help="particles of the measured heaps (default: the large-heap limit)")
     args = ap.parse_args(argv)
+    if args.command == "fit":
+        table = pd.read_csv(args.table)
+        try:
+            fits = fit_table(table, args.target)
+        except ValueError as err:
+            print(f"error: {args.table}: {err}", file=sys.stderr)
+            return 2
+        write_csv(fits, args.out)
+        if args.figure:
+            plot_series(table, fits, args.figure)
+        with pd.option_context("display.width", 200, "display.max_columns", 12):
+            print(fits[["setting", "observable", "heaps", "sizes", "means", "at_target", "at_target_se",
+                        "lack_of_fit_p"]].to_string(index=False))
+        return 0
     try:
         run_series(args.root.resolve(), args.scale, args.measured, args.restitution, args.runs, args.out,
-                   args.particles, args.seeds, args.workers)
+                   args.particles, args.seeds, args.workers, args.only)
     except (config.TableError, measured.MeasuredDataError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

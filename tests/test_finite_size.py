@@ -69,3 +69,26 @@ def test_the_verdict_needs_a_significant_shift_towards_the_measurement():
     assert not fs.size_verdict(1e-6, 0.2, noisy, 0.01).artefact      # a larger p from noise alone
     assert not fs.size_verdict(1e-6, 0.001, towards, 0.01).artefact  # still discrepant when corrected
     assert not fs.size_verdict(0.3, 0.5, towards, 0.01).artefact     # nothing to explain
+
+
+def test_a_series_table_is_fitted_drawn_and_a_two_size_table_refused(tmp_path, capsys):
+    import pandas as pd
+
+    from post import size_series
+
+    rng = np.random.default_rng(5)
+    n, v = series(rng)
+    table = pd.DataFrame({"setting": "heap rubber_fraction 0", "rubber_fraction": 0.0, "particles": n, "seed": 0,
+                          "angle_lab": v, "angle_slicing": v + 1.0})
+    path = tmp_path / "series.csv"
+    table.to_csv(path, index=False)
+    out = tmp_path / "fits.csv"
+    assert size_series.main(["fit", "--table", str(path), "--out", str(out), "--figure", str(tmp_path / "s.png")]) == 0
+    fits = pd.read_csv(out)
+    direct = fs.extrapolate(n, v).value(None)
+    row = fits[fits["observable"] == "angle_lab"].iloc[0]
+    assert row["at_target"] == pytest.approx(direct[0]) and row["at_target_se"] == pytest.approx(direct[1])
+    assert (tmp_path / "s.png").stat().st_size > 10_000
+    table[table["particles"] != 24000].to_csv(path, index=False)
+    assert size_series.main(["fit", "--table", str(path), "--out", str(out)]) == 2
+    assert "at least three heap sizes" in capsys.readouterr().err
