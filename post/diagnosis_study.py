@@ -54,6 +54,7 @@ import yaml
 from scipy import stats
 
 from post import bank, config, diagnosis, extensions, finite_size, heap, measured, repose, restitution, segregation
+from post import stats as stats_module
 from post.io import write_json
 from post.liggghts import LiggghtsError
 from post.repose_study import restitution_of
@@ -1142,16 +1143,24 @@ def power_summary(runs):
         # eq(True): a missing entry (no fit, no gain) counts as not met, never as True
         right, wrong, inside = g["right"].eq(True), g["wrong"].eq(True), g["in_interval"].eq(True)
         met = (right & inside & (gains >= TEST_GAIN)) if planted_row else None
-        summary.append({"candidate": cand, "value": value, "datasets": len(g),
-                        "right_cause": float(right.mean()) if planted_row else None,
-                        "wrong_cause": float(wrong.mean()),
-                        "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
-                        "interval_coverage": float(inside.mean()) if planted_row else None,
-                        "median_gain": float(gains.median()) if planted_row else None,
-                        "min_gain": float(gains.min()) if planted_row else None,
-                        "all_three": float(met.mean()) if planted_row else None,
-                        "not_separated": float(g["reason"].eq(diagnosis.NOT_SEPARATED).mean()),
-                        "finite_size": float(g["reason"].eq(diagnosis.SIZE_ARTEFACT).mean())})
+        row = {"candidate": cand, "value": value, "datasets": len(g),
+               "right_cause": float(right.mean()) if planted_row else None,
+               "wrong_cause": float(wrong.mean()),
+               "false_alarm": None if planted_row else float(g["named_cause"].notna().mean()),
+               "interval_coverage": float(inside.mean()) if planted_row else None,
+               "median_gain": float(gains.median()) if planted_row else None,
+               "min_gain": float(gains.min()) if planted_row else None,
+               "all_three": float(met.mean()) if planted_row else None,
+               "not_separated": float(g["reason"].eq(diagnosis.NOT_SEPARATED).mean()),
+               "finite_size": float(g["reason"].isin([diagnosis.SIZE_ARTEFACT, diagnosis.HEAP_TOO_SMALL]).mean()),
+               "misspecified": float(g["reason"].eq(diagnosis.MISSPECIFIED).mean()),
+               "not_testable": float(g["reason"].eq(diagnosis.NOT_TESTABLE).mean())}
+        # each rate with its Clopper-Pearson 95 % interval (one dataset, one trial)
+        for share in ("right_cause", "wrong_cause", "false_alarm", "interval_coverage", "all_three"):
+            if row[share] is not None:
+                row[f"{share}_low"], row[f"{share}_high"] = stats_module.clopper_pearson(
+                    int(round(row[share] * len(g))), len(g))
+        summary.append(row)
     return pd.DataFrame(summary)
 
 

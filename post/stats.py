@@ -21,9 +21,22 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import stats
 
-__all__ = ["mean_ci95", "Equivalence", "tost_paired", "paired_ratio", "paired_interval", "tost_one_sample",
+__all__ = ["clopper_pearson", "mean_ci95", "Equivalence", "tost_paired", "paired_ratio", "paired_interval", "tost_one_sample",
            "Direction", "direction_test", "linear_fit", "block_coefficients", "holm", "TrendEquivalence",
            "trend_equivalence"]
+
+
+def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) interval of a binomial rate from ``k`` successes in ``n`` trials:
+    (low, high); (0, 1) when n is 0. Conservative: it covers at least ``level`` for every rate."""
+    if n <= 0:
+        return 0.0, 1.0
+    if not 0 <= k <= n:
+        raise ValueError(f"{k} successes in {n} trials")
+    a = (1.0 - level) / 2.0
+    low = 0.0 if k == 0 else float(stats.beta.ppf(a, k, n - k + 1))
+    high = 1.0 if k == n else float(stats.beta.ppf(1.0 - a, k + 1, n - k))
+    return low, high
 
 
 def mean_ci95(values) -> tuple[float, float]:

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy import stats as sps
 
 from post import diagnosis as dg
+from post.stats import clopper_pearson
 
 LABELS = ("drop sand", "drop rubber", "heap 0", "heap 0.5", "heap 0.5")
 MEASURED = np.array([170.0, 31.9, 31.1, 0.699, 0.321])
@@ -39,13 +39,6 @@ BASE_SEEDS, HEAP_SEEDS, SPACED = 3, 2, 4
 @pytest.fixture(scope="module")
 def thresholds(root):
     return dg.load_thresholds(root / "decks" / "diagnosis.yaml")
-
-
-def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
-    a = (1 - level) / 2
-    lo = 0.0 if k == 0 else float(sps.beta.ppf(a, k, n - k + 1))
-    hi = 1.0 if k == n else float(sps.beta.ppf(1 - a, k + 1, n - k))
-    return lo, hi
 
 
 def rate(what: str, k: int, n: int) -> str:

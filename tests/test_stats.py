@@ -341,3 +341,21 @@ def test_tost_power_of_a_small_spread_stays_near_one_at_many_pairs():
     powers = [stats.tost_power(0.56, 1.0, n) for n in (6, 8, 10, 12, 15, 18, 21, 24, 30)]
     assert all(b > a - 1e-6 for a, b in zip(powers, powers[1:]))
     assert powers[0] > 0.9 and powers[-1] > 0.9999
+
+
+def test_clopper_pearson_matches_its_definition_and_covers_at_its_level():
+    from scipy import stats as sps
+
+    from post.stats import clopper_pearson
+
+    assert clopper_pearson(0, 20) == (0.0, pytest.approx(1 - 0.025 ** (1 / 20)))
+    assert clopper_pearson(20, 20) == (pytest.approx(0.025 ** (1 / 20)), 1.0)
+    lo, hi = clopper_pearson(7, 10)
+    assert sps.binom.sf(6, 10, lo) == pytest.approx(0.025) and sps.binom.cdf(7, 10, hi) == pytest.approx(0.025)
+    rng = np.random.default_rng(3)
+    for p in (0.05, 0.5, 0.9):
+        k = rng.binomial(30, p, 2000)
+        covered = np.mean([a <= p <= b for a, b in (clopper_pearson(int(x), 30) for x in k)])
+        assert covered >= 0.95
+    with pytest.raises(ValueError):
+        clopper_pearson(11, 10)
