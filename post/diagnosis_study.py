@@ -1167,7 +1167,7 @@ def power_summary(runs):
 def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -> None:
     """The power table as curves: per planted candidate, against the planted magnitude, the share
     naming the right cause, the share with the truth in the interval, and the share meeting all
-    three test conditions; the null's false-alarm share in the title; ``baselines`` (candidate ->
+    three test conditions, each with its Clopper-Pearson 95 % band where the table has it; the null's false-alarm share in the title; ``baselines`` (candidate ->
     value) drawn as a vertical line, the magnitude at which nothing is planted."""
     import matplotlib
     matplotlib.use("Agg")
@@ -1182,7 +1182,10 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
                                      ("interval_coverage", "truth in the 95 % interval", "s--"),
                                      ("all_three", f"named, in interval, gain >= {TEST_GAIN:g}", "^-"),
                                      ("wrong_cause", "wrong cause named", "x:")):
-            ax.plot(g["value"], g[column], style, label=label, ms=5)
+            line, = ax.plot(g["value"], g[column], style, label=label, ms=5)
+            if f"{column}_low" in g and column != "wrong_cause":   # the Clopper-Pearson 95 % band
+                ax.fill_between(g["value"], g[f"{column}_low"], g[f"{column}_high"], color=line.get_color(),
+                                alpha=0.12, lw=0)
         ax.axhline(0.9, color="0.6", lw=0.8, ls="--")
         ax.axhline(0.8, color="0.8", lw=0.8, ls=":")
         if baselines and name in baselines:
@@ -1194,8 +1197,9 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
     axes[0][0].legend(fontsize=7, loc="center right")
     null = summary[summary["candidate"] == "none"]
     if len(null):
+        hi = f", at most {null['false_alarm_high'].iloc[0]:.0%} (95 %)" if "false_alarm_high" in null else ""
         fig.suptitle(f"null: a cause named in {null['false_alarm'].iloc[0]:.0%} of {int(null['datasets'].iloc[0])} "
-                     "datasets (false alarms)", fontsize=9)
+                     f"datasets (false alarms{hi})", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
