@@ -11,6 +11,10 @@
 # Tables users edit: decks/*.yaml (schemas in post/schemas/); deck templates: templates/;
 # analysis: post/. One rule module per study:
 
+# The report's landing page (`snakemake --report report.html`): what the workflow is and how to read it.
+report: "rules/captions/workflow.rst"
+
+
 include: "rules/common.smk"
 include: "rules/report.smk"
 include: "rules/restitution.smk"

@@ -114,6 +114,8 @@ def test_the_report_holds_the_diagnosis_figures_with_their_captions(report_html)
     assert f"named cause <strong>{d['named_cause']}</strong>" in captions
     assert f"gain {d['gain']['ratio']:.2f}" in captions
     assert "System Message" not in captions
+    # the landing page says what the workflow is and how to read the report (rules/captions/workflow.rst)
+    assert "How to read it" in html
 
 
 def test_the_report_renders_in_a_headless_browser(report_html, tmp_path):
