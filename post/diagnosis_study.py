@@ -931,8 +931,8 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
          candidates: list[str] | None = None) -> dict:
     """The simulations a diagnosis of ``measured_path`` would ask for, without running any: distinct
     runs by stage and kind (drops; heaps by particle count), and how many are already cached.
-    The stages are `diagnose`'s: the baseline with its proposals, the size check's heaps, and each
-    candidate's design (`point_groups`). ``restitution_e``: material -> calibrated e."""
+    The stages are `diagnose`'s: the baseline with its proposals, the size series' heaps (or the
+    size check's), and each candidate's design (`point_groups`). ``restitution_e``: material -> calibrated e."""
     data = measured.load_measured(measured_path, root)
     tables = config.load_tables(root, scale)
     exts = extensions.load_extensions(tables, root)
@@ -945,7 +945,10 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     proposals = _proposal_settings(tables, table, set(settings))
     stages = [("baseline", tables, [(settings + proposals, seeds)])]
     heaps = [s for s in settings if s.kind == "heap"]
-    if dscale.get("size_check_particles") and heaps:
+    if dscale.get("size_series") and heaps:   # as diagnose: the series replaces the size check
+        for n in sorted(set(dscale["size_series"]) - {dscale["particles"]}):
+            stages.append(("size series", _at_particles(tables, n), [(heaps, seeds)]))
+    elif dscale.get("size_check_particles") and heaps:
         large = _at_particles(tables, dscale["size_check_particles"])
         stages.append(("size check", large, [(heaps, seeds)]))
     for name, ext in exts.items():

@@ -35,7 +35,10 @@ def test_the_plan_counts_each_stage_of_the_papers_data(root, tmp_path, heap_seed
     seeds = dscale["seeds"]
     # the paper's data: a sand heap and the 50/50 mixture, each with the baseline's seeds
     assert _heaps(rows, "baseline") == 2 * seeds
-    assert _heaps(rows, "size check", dscale["size_check_particles"]) == 2 * seeds
+    # the size series at every count but the diagnosis's own (whose heaps are the baseline's)
+    for n in set(dscale["size_series"]) - {dscale["particles"]}:
+        assert _heaps(rows, "size series", n) == 2 * seeds
+    assert _heaps(rows, "size check") == 0
     # rubber size leaves the sand heap's deck unchanged (no rubber in it): the mixture alone, at the
     # spaced points (the baseline 1.0 is not one of them: its heaps are the baseline's)
     assert _heaps(rows, "size_ratio") == dscale["design_points"] * heap_seeds
