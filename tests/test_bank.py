@@ -80,13 +80,14 @@ def test_the_bank_is_text_and_small():
 
 @pytest.mark.liggghts
 def test_randomly_drawn_banked_runs_run_again_to_the_same_observables(tmp_path, capsys):
-    """Verified, not trusted: a banked drop and a banked heap (of at most 6000 particles: a larger
-    heap costs hours), drawn by this run's own seed ($BANK_VERIFY_SEED to repeat a draw), run again
-    with the bank off; the runs here are bit-reproducible, so the observables must be identical."""
+    """Verified, not trusted: a banked drop and a banked heap (a smoke-scale heap, at most 1500
+    particles: a default heap costs 4-5 minutes of the suite, a 24,000-particle one two hours),
+    drawn by this run's own seed ($BANK_VERIFY_SEED to repeat a draw), run again with the bank off;
+    the runs here are bit-reproducible, so the observables must be identical."""
     seed = int(os.environ.get("BANK_VERIFY_SEED", int.from_bytes(os.urandom(4), "little")))
     print(f"\nbank verification seed {seed} (BANK_VERIFY_SEED={seed} repeats this draw)")
-    chosen = bank.choose(BANK, 2, seed, ("drop", "heap"), 6000)
+    chosen = bank.choose(BANK, 2, seed, ("drop", "heap"), 1500)
     assert {e["kind"] for _, e in chosen} == {"drop", "heap"}
-    assert bank.verify(BANK, 2, seed, ("drop", "heap"), 6000, tmp_path) == 0
+    assert bank.verify(BANK, 2, seed, ("drop", "heap"), 1500, tmp_path) == 0
     out = capsys.readouterr().out
     assert out.count("same observables") == 2 and "DIFFERENT" not in out
