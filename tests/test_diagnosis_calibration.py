@@ -10,7 +10,7 @@ every drop seed), and the diagnosis sees only per-seed values and measured value
     3  50/50 heap, sand fraction, circle        0.699 +- 0.02              0.555,        0.008
     4  50/50 heap, sand fraction, ring          0.321 +- 0.02              0.421,        0.020
 
-(the paper's measurements and the default-scale baseline, README "Measured-data diagnosis"); the
+(the paper's measurements and the default-scale baseline, docs/diagnosis.md); the
 circle and ring of one heap are anti-correlated (rho = -0.6), as the two fractions of one slice are.
 Each rate is printed with its Clopper-Pearson 95 % interval (pytest -s).
 """

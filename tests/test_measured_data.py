@@ -367,3 +367,21 @@ def test_cli_validates_truth_files(tmp_path):
     assert "extension cross_friction = 0.4" in good.stdout and "seed 3" in good.stdout
     bad = run_cli(write(tmp_path, {**TRUTH, "seed": -1}, "bad_truth.yaml"))
     assert bad.returncode == 1 and "field 'seed'" in bad.stderr
+
+
+def test_the_measured_heaps_size_is_read_and_a_bad_one_refused(tmp_path):
+    """``heap_particles`` (grains in a measured heap) is optional: absent for the paper (the
+    diagnosis's size series then extrapolates to the large-heap limit), read when given, refused
+    when it is no count; a truth file's ``particles`` likewise."""
+    assert load_measured(PAPER, ROOT).heap_particles is None
+    doc = yaml.safe_load(PAPER.read_text())
+    path = tmp_path / "sized.yaml"
+    path.write_text(yaml.safe_dump({**doc, "heap_particles": 24000}))
+    assert load_measured(path, ROOT).heap_particles == 24000
+    for bad in (2.5, "many", 0):
+        path.write_text(yaml.safe_dump({**doc, "heap_particles": bad}))
+        with pytest.raises(MeasuredDataError, match="heap_particles"):
+            load_measured(path, ROOT)
+    truth = tmp_path / "truth.yaml"
+    truth.write_text(yaml.safe_dump({"dataset": "t", "extension": "none", "value": None, "seed": 1, "particles": 12000}))
+    assert load_truth(truth, ROOT).particles == 12000
