@@ -828,6 +828,9 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                                                r.heldout.log10_density)],
                               "heldout_log10_score": _num(r.heldout.log10_score) if len(r.heldout.conditions) else None,
                               "correlation": list(per_candidate[r.name]["correlation"].notes),
+                              "correlation_matrix": per_candidate[r.name]["correlation"].matrix.tolist(),
+                              "baseline_value": per_candidate[r.name]["design"].baseline,
+                              "design_log": per_candidate[r.name]["design"].log,
                               "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
                               "design": per_candidate[r.name]["design"].describe()
                               + f"; heaps: {len(heap_seeds)} seed(s) per spaced point, {len(seeds)} at the baseline",

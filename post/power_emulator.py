@@ -1,0 +1,184 @@
+"""Power of the diagnosis over the emulator: many synthetic datasets, no DEM run.
+
+    python -m post.power_emulator --diagnosis results/.../diagnosis.json --planted CAND=V1,V2 [--null]
+                                  [--datasets 1000] [--replicates 3] [--seed 0] --out DIR
+
+A diagnosis's designs (each candidate's surrogates, fitted to its banked or cached runs, and the
+seed correlation of a heap's observables) are an emulator of the simulation: a candidate's
+surrogate at a planted value is the expected measurement, and its pooled seed covariance is how
+the runs scatter. Each synthetic dataset is drawn as `post.diagnosis_study.synthesize` makes one
+from DEM runs: the mean of ``replicates`` correlated seed draws plus the instrument's noise
+(decks/diagnosis.yaml ``measurement_noise``), recorded with the uncertainty of a measured mean,
+sqrt(noise**2 + s**2 / n). The dataset is then diagnosed against the same designs with the same
+rule (`post.diagnosis.assess_candidate`, `name_cause`), as the DEM power table diagnoses its
+datasets against the cached designs. Per planted magnitude (and the null): right cause, wrong
+cause, false alarm, interval coverage, each with its Clopper-Pearson 95 % interval
+(`post.stats.clopper_pearson`).
+
+What the emulator leaves out, and the DEM power table includes: the surrogate's own error as a
+model of the DEM response at the planted value (the emulator's truth is the surrogate), and heap
+outcomes the surrogate cannot produce (a heap without a slope). Where the two tables disagree
+beyond their intervals, that is the reason to look for.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from post import diagnosis as dg
+from post.stats import clopper_pearson
+from post.tables import load_table
+
+__all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "power", "main"]
+
+
+@dataclass(frozen=True)
+class Emulated:
+    """One candidate's design as an emulator: its surrogates (one per measurement), its design, and
+    the correlation (N, N) of its runs' seed noise."""
+
+    name: str
+    surrogates: list
+    design: dg.Design
+    correlation: np.ndarray
+
+
+def samples_with_moments(mean: float, sd: float | None, n: int) -> np.ndarray:
+    """``n`` values with exactly this mean and (ddof 1) sd: a least-squares fit and its pooled
+    variance depend on a point's values only through their count, mean and spread, so a design
+    stored as means and sds (diagnosis.json) rebuilds the very same surrogate."""
+    if n == 1 or not sd:
+        return np.full(n, float(mean))
+    z = np.arange(n) - (n - 1) / 2.0
+    z = z / z.std(ddof=1)
+    return float(mean) + float(sd) * z
+
+
+def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None = None) -> dict[str, Emulated]:
+    """Each candidate of a diagnosis.json as an `Emulated`: surrogates refitted to its design
+    means and sds (`samples_with_moments`; ``counts`` per candidate, per measurement, per point:
+    the runs' counts, by default the diagnosis's baseline seeds at the baseline and its
+    design_heap_seeds for a heap elsewhere), and its stored seed correlation."""
+    seeds = len(d["seeds"])
+    heap_seeds = d["design_heap_seeds"]
+    out = {}
+    rows = d["baseline"]["measurements"]
+    for name, ev in d["evidence"].items():
+        points = np.array(ev["design_points"])
+        design = dg.Design(points=points, low=float(points.min()), high=float(points.max()),
+                           baseline=float(ev["baseline_value"]), log=bool(ev["design_log"]))
+        sur = []
+        for i, (means, sds) in enumerate(zip(ev["design_means"], ev["design_sds"])):
+            heap = rows[i]["study"] != "restitution"
+            n = (counts[name][i] if counts else
+                 [seeds if abs(x - design.baseline) < 1e-12 or not heap else heap_seeds for x in points])
+            sur.append(dg.fit_surrogate(points, [samples_with_moments(m, s, k) for m, s, k in zip(means, sds, n)],
+                                        log_x=design.log))
+        out[name] = Emulated(name, sur, design, np.array(ev["correlation_matrix"]))
+    return out
+
+
+def draw_dataset(rng, expected: np.ndarray, seed_cov: np.ndarray, noise: np.ndarray, replicates: int):
+    """A synthetic dataset: (values, recorded uncertainties), as `synthesize` draws one from runs."""
+    runs = rng.multivariate_normal(expected, seed_cov, size=replicates)
+    s2 = runs.var(axis=0, ddof=1) if replicates > 1 else np.zeros(len(expected))
+    return runs.mean(axis=0) + rng.normal(0.0, noise), np.sqrt(noise**2 + s2 / replicates)
+
+
+def _seed_cov(e: Emulated) -> np.ndarray:
+    sd = np.array([s.pooled_sd for s in e.surrogates])
+    return e.correlation * np.outer(sd, sd)
+
+
+def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
+          planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0) -> list[dict]:
+    """Rates of the diagnosis on emulated datasets: per (candidate, magnitude) and the null, the
+    counts and shares with Clopper-Pearson 95 % intervals. ``baseline_samples``: the baseline's
+    per-seed values per measurement (its residuals are computed from them, as the workflow does)."""
+    rng = np.random.default_rng(seed)
+    noise = np.asarray(noise, dtype=float)
+    rows = []
+    jobs = [(c, float(v)) for c, values in planted.items() for v in values] + ([(None, None)] if null else [])
+    for cand, value in jobs:
+        ref = emulators[cand] if cand else next(iter(emulators.values()))
+        expected = (np.array([s.predict([value])[0][0] for s in ref.surrogates]) if cand else
+                    np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
+        right = wrong = named = covered = 0
+        for _ in range(datasets):
+            y, u = draw_dataset(rng, expected, _seed_cov(ref), noise, replicates)
+            base = dg.residuals(y, u, baseline_samples, flag_z=thresholds.flag_z)
+            results = [dg.assess_candidate(e.name, e.surrogates, y, u, labels, e.design, thresholds,
+                                           correlation=e.correlation) for e in emulators.values()]
+            decision = dg.name_cause(base, results, thresholds)
+            named += decision.named_cause is not None
+            if cand:
+                right += decision.named_cause == cand
+                wrong += decision.named_cause not in (None, cand)
+                fit = next(r.fit for r in results if r.name == cand)
+                covered += fit.low <= value <= fit.high
+        row = {"candidate": cand or "none", "value": value, "datasets": datasets}
+        shares = ({"right_cause": right, "wrong_cause": wrong, "interval_coverage": covered} if cand
+                  else {"false_alarm": named})
+        for k, count in shares.items():
+            lo, hi = clopper_pearson(count, datasets)
+            row.update({k: count / datasets, f"{k}_low": lo, f"{k}_high": hi})
+        rows.append(row)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    import pandas as pd
+
+    from post.io import write_csv
+
+    ap = argparse.ArgumentParser(prog="python -m post.power_emulator", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--diagnosis", type=Path, required=True, help="a diagnosis.json whose designs are the emulator")
+    ap.add_argument("--root", type=Path, default=Path("."))
+    ap.add_argument("--planted", nargs="*", default=[], help="CANDIDATE=V1,V2,...")
+    ap.add_argument("--null", action="store_true")
+    ap.add_argument("--datasets", type=int, default=1000)
+    ap.add_argument("--replicates", type=int, default=3)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args(argv)
+    d = json.loads(args.diagnosis.read_text())
+    try:
+        planted = {k: [float(v) for v in vals.split(",")] for k, vals in (p.split("=", 1) for p in args.planted)}
+    except ValueError:
+        print(f"error: --planted {args.planted}: expected CANDIDATE=V1,V2,...", file=sys.stderr)
+        return 2
+    unknown = set(planted) - set(d["evidence"])
+    if unknown:
+        print(f"error: {args.diagnosis}: planted {sorted(unknown)} not among its candidates ({', '.join(d['evidence'])})",
+              file=sys.stderr)
+        return 2
+    if "correlation_matrix" not in next(iter(d["evidence"].values()), {"correlation_matrix": 0}):
+        print(f"error: {args.diagnosis}: no correlation_matrix per candidate (a diagnosis older than the emulator)",
+              file=sys.stderr)
+        return 2
+    table = dg.load_thresholds(args.root / "decks" / "diagnosis.yaml")
+    noise_table = load_table(args.root / "decks" / "diagnosis.yaml", "diagnosis")["measurement_noise"]
+    rows_m = d["baseline"]["measurements"]
+    noise = [noise_table[r["observable"]] for r in rows_m]
+    labels = [json.dumps(r["conditions"], sort_keys=True) for r in rows_m]
+    n = len(d["seeds"])
+    baseline = [samples_with_moments(r["simulated"], r["simulated_sd"], n) for r in rows_m]
+    emulators = emulator_from_diagnosis(d)
+    rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
+                 args.seed)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(pd.DataFrame(rows), args.out / "power_emulator.csv")
+    for r in rows:
+        print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""post.power_emulator: the diagnosis's power over an emulator of its designs (no DEM), on the
+paper-like layout of tests/test_diagnosis_calibration.py: the emulator's rates, with their
+Clopper-Pearson intervals, for a planted heap cause and the null; and a design stored as means and
+sds (diagnosis.json) rebuilds the very surrogate its runs gave."""
+
+import numpy as np
+import pytest
+
+from post import diagnosis as dg, power_emulator as pe
+from tests import test_diagnosis_calibration as world
+
+
+@pytest.fixture(scope="module")
+def thresholds(root):
+    return dg.load_thresholds(root / "decks" / "diagnosis.yaml")
+
+
+def _emulator(rng, cand, baseline_runs):
+    runs = world.design_runs(rng, cand, baseline_runs)
+    sur = [dg.fit_surrogate(cand.design.points, runs[i]) for i in range(5)]
+    return pe.Emulated(cand.name, sur, cand.design,
+                       dg.pooled_correlation(cand.design.points, runs, sur, world.LABELS).matrix), runs
+
+
+def test_the_emulators_rates_for_a_planted_cause_and_the_null(thresholds):
+    rng = np.random.default_rng(5)
+    baseline_runs = world.draw_seeds(rng, world.BASELINE, world.BASE_SEEDS)
+    cause, _ = _emulator(rng, world.HEAP_CAUSE, baseline_runs)
+    idle, _ = _emulator(rng, world.IDLE, baseline_runs)
+    rows = pe.power({"heap_cause": cause, "idle": idle}, [baseline_runs[:, i] for i in range(5)], world.LABELS,
+                    world.U, thresholds, {"heap_cause": [1.0]}, True, datasets=100, replicates=3, seed=1)
+    planted, null = rows
+    print(f"\nemulator, heap cause at 1: right {planted['right_cause']:.3f} "
+          f"[{planted['right_cause_low']:.3f}, {planted['right_cause_high']:.3f}], coverage "
+          f"{planted['interval_coverage']:.3f}; null false alarms {null['false_alarm']:.3f} "
+          f"[{null['false_alarm_low']:.3f}, {null['false_alarm_high']:.3f}]")
+    assert planted["right_cause"] >= 0.9 and planted["wrong_cause"] == 0.0
+    assert planted["interval_coverage"] >= 0.85
+    assert null["false_alarm_high"] <= 0.1
+    assert 0.0 <= planted["right_cause_low"] <= planted["right_cause"] <= planted["right_cause_high"] <= 1.0
+
+
+def test_a_design_of_means_and_sds_rebuilds_its_surrogate():
+    rng = np.random.default_rng(6)
+    baseline_runs = world.draw_seeds(rng, world.BASELINE, world.BASE_SEEDS)
+    emu, runs = _emulator(rng, world.HEAP_CAUSE, baseline_runs)
+    for i in (2, 3):
+        rebuilt = dg.fit_surrogate(world.HEAP_CAUSE.design.points, [
+            pe.samples_with_moments(np.mean(v), np.std(v, ddof=1) if len(v) > 1 else None, len(v)) for v in runs[i]])
+        assert rebuilt.coefficients == pytest.approx(emu.surrogates[i].coefficients)
+        assert rebuilt.pooled_sd == pytest.approx(emu.surrogates[i].pooled_sd)
+
+
+def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tmp_path, capsys):
+    """The CLI on a diagnosis.json of the fields `post.diagnosis_study.diagnose` writes (built here
+    from the calibration world's designs): it writes the table, and refuses a candidate the
+    diagnosis did not try, before any draw."""
+    import json
+
+    import pandas as pd
+
+    rng = np.random.default_rng(7)
+    baseline_runs = world.draw_seeds(rng, world.BASELINE, world.BASE_SEEDS)
+    studies = ["restitution", "restitution", "repose", "segregation", "segregation"]
+    observables = ["rebound_height", "rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer"]
+    conditions = [{"material": "sand", "drop_height": 340.0}, {"material": "rubber", "drop_height": 340.0},
+                  {"rubber_fraction": 0.0}, {"rubber_fraction": 0.5}, {"rubber_fraction": 0.5}]
+    evidence = {}
+    for cand in (world.HEAP_CAUSE, world.IDLE):
+        emu, runs = _emulator(rng, cand, baseline_runs)
+        evidence[cand.name] = {
+            "design_points": cand.design.points.tolist(), "baseline_value": cand.design.baseline, "design_log": False,
+            "design_means": [[float(np.mean(v)) for v in runs[i]] for i in range(5)],
+            "design_sds": [[float(np.std(v, ddof=1)) if len(v) > 1 else None for v in runs[i]] for i in range(5)],
+            "correlation_matrix": emu.correlation.tolist()}
+    d = {"seeds": [0, 1, 2], "design_heap_seeds": 2, "evidence": evidence,
+         "baseline": {"measurements": [
+             {"study": s, "observable": o, "conditions": c, "simulated": float(baseline_runs[:, i].mean()),
+              "simulated_sd": float(baseline_runs[:, i].std(ddof=1))}
+             for i, (s, o, c) in enumerate(zip(studies, observables, conditions))]}}
+    path = tmp_path / "diagnosis.json"
+    path.write_text(json.dumps(d))
+    # the measurements in the world's units (mm, deg, fractions): the table's noise is in base units (m)
+    work = tmp_path / "root"
+    (work / "decks").mkdir(parents=True)
+    text = (root / "decks" / "diagnosis.yaml").read_text().replace("rebound_height: 1.0e-3", "rebound_height: 1.0")
+    (work / "decks" / "diagnosis.yaml").write_text(text)
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--null",
+                    "--datasets", "30", "--out", str(tmp_path / "out")]) == 0
+    table = pd.read_csv(tmp_path / "out" / "power_emulator.csv")
+    assert list(table["candidate"]) == ["heap_cause", "none"] and table["right_cause"].iloc[0] >= 0.8
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "moisture=1", "--out",
+                    str(tmp_path / "out2")]) == 2
+    assert "moisture" in capsys.readouterr().err and not (tmp_path / "out2").exists()
