@@ -124,7 +124,7 @@ __all__ = [
     "Discrepancy", "Residuals", "residuals",
     "Design", "design_points", "Surrogate", "fit_surrogate", "PooledCorrelation", "pooled_correlation",
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
-    "predictive", "Heldout", "heldout_rmse", "cross_validated", "CandidateResult", "assess_candidate",
+    "predictive", "Heldout", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
     "PairFit", "pair_predictions", "fit_pair", "pair_predictive",
 ]
@@ -554,11 +554,6 @@ TAU_GRID = np.concatenate([[0.0], np.geomspace(0.05, 100.0, 96)])
 _LN2PI = math.log(2.0 * math.pi)
 
 
-def correlation_identity(n: int) -> np.ndarray:
-    """The (n, n) correlation of independent surrogate errors (no shared heaps)."""
-    return np.eye(n)
-
-
 @dataclass(frozen=True)
 class _Checked:
     """A correlation matrix already validated (`_check_correlation`), passed on within one assessment."""
@@ -942,26 +937,6 @@ def cross_validated(surrogates: Sequence[Surrogate], measured, measured_sd, labe
                    gain=r0 / r1 if r1 > 0 else math.inf, conditions=tuple(distinct),
                    log10_density=np.array(dens), p_condition=np.array(pc), prior_sd_ratio=np.array(ratio),
                    moved=np.array(moved, dtype=bool))
-
-
-def heldout_rmse(surrogates: Sequence[Surrogate], measured, measured_sd, fit: ParameterFit) -> Heldout:
-    """Predict the measurements a fit held out (``~fit.held_in``) by the baseline and by the fit
-    (its posterior predictive mean; z as in `Heldout`). Raises when nothing was held out."""
-    y, u = _measured(measured, measured_sd)
-    if len(surrogates) != len(y) or fit.held_in.shape != y.shape:
-        raise ValueError(f"{len(y)} measurements, {len(surrogates)} surrogates and a fit of {fit.held_in.shape}")
-    out = np.flatnonzero(~fit.held_in)
-    if len(out) == 0:
-        raise ValueError("no measurement was held out of the fit: nothing to predict")
-    chosen = [surrogates[i] for i in out]
-    m0, v0 = _grid_predictions(chosen, [fit.design.baseline])
-    z0 = (m0[0] - y[out]) / np.sqrt(u[out] ** 2 + v0[0])
-    mean, var = _grid_predictions(chosen, fit.grid)
-    w = fit.posterior
-    z1 = (w @ mean - y[out]) / np.sqrt(u[out] ** 2 + w @ var)
-    r0, r1 = _rms(z0), _rms(z1)
-    return Heldout(index=out, z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
-                   gain=r0 / r1 if r1 > 0 else math.inf)
 
 
 @dataclass(frozen=True)

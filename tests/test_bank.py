@@ -41,9 +41,9 @@ def test_a_banked_run_is_not_run_again(tmp_path):
 def test_the_key_holds_what_determines_the_observables():
     _, entry = _entries("heap")[0]
     job = bank.job_of(entry, Path("."))
-    build = "LIGGGHTS (a build)"
+    build = entry["liggghts"]
     key = bank.bank_key(job, build)
-    assert key == entry["bank_key"] or entry["liggghts"] != build
+    assert key == entry["bank_key"]            # the entry's key is its parts' hash
     changed = [ds.Job(job.kind, job.key, job.workdir, {**job.payload, "cut_fraction": 0.4}),
                ds.Job(job.kind, job.key, job.workdir, {**job.payload, "disagreement_deg": 3.0}),
                ds.Job(job.kind, job.key, job.workdir, {**job.payload, "context": {**job.payload["context"], "ranks": 2}}),
