@@ -10,6 +10,7 @@
 # | confidence           | 0.95  | fit_parameter            | level of the fitted parameter's interval           |
 # | min_noise_units      | 1     | moves, next_measurement  | a change that counts: units of the combined noise  |
 # | max_prior_sd_ratio   | 0.7   | name_cause (testable)    | the others must halve the prior's variance         |
+# | max_extrapolation_spans | 1  | size series              | how far beyond its sizes the heap-size line is used |
 
 # One chi-square test per dataset: an adequate baseline is sent on to the candidates 1 time in
 # 100. Strict because what follows names a physical cause; the candidate step then guards again
@@ -50,6 +51,13 @@ min_noise_units: 1.0
 # itself. Otherwise the prediction is the prior's, and how good it looks depends on the range
 # chosen, not on the data (a range narrowed around the truth would pass, a wide one fail).
 max_prior_sd_ratio: 0.7
+
+# The heap-size line m(N) = m_inf + b N^(-1/3) (post/finite_size.py) is fitted over the simulated
+# sizes. It is used to move the measurements to the measured heaps' size only where that size lies
+# at most one span of the series (in N^(-1/3)) beyond it; farther (a laboratory heap of unstated
+# size: the large-heap limit), how much of the misfit is heap size is not known, and no physical
+# cause is named while the series still moves the misfit towards the measurements.
+max_extrapolation_spans: 1.0
 
 # Standard uncertainty of one instrument reading, per observable, in the observable's base unit
 # (m, deg, 1): the noise `synthesize` adds to a synthetic measured mean, and the expected

@@ -118,7 +118,7 @@ from scipy.special import logsumexp
 from post.tables import TableError, load_table
 
 __all__ = [
-    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "HEAP_TOO_SMALL", "MISSPECIFIED", "NOT_TESTABLE",
+    "NO_DISCREPANCY", "NOT_EXPLAINED", "NOT_SEPARATED", "NAMED", "SIZE_ARTEFACT", "HEAP_TOO_SMALL", "SIZE_NOT_SEPARATED", "MISSPECIFIED", "NOT_TESTABLE",
     "NOT_PREDICTED", "RULES", "size_artefact", "likelihood", "Likelihood", "moves", "verdict_of",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
@@ -137,6 +137,9 @@ NOT_SEPARATED = "candidates not separated"
 SIZE_ARTEFACT = "discrepancy not significant at the larger heaps (finite heap size)"
 #: Measured by the size series (post.finite_size): the baseline fits once its heaps are the measured ones' size.
 HEAP_TOO_SMALL = "the simulated heap is too small"
+#: The size series moves the misfit towards the measurements, but the measured heaps' size lies beyond
+#: what the series supports (``max_extrapolation_spans``): heap size and missing physics are not told apart.
+SIZE_NOT_SEPARATED = "finite heap size not separated: the measured heaps lie beyond the size series"
 NAMED = "decisive evidence and better held-out predictions"
 #: The leading candidate is itself rejected by the gate the baseline failed: no candidate fits.
 MISSPECIFIED = "the best candidate does not fit either"
@@ -180,6 +183,7 @@ class Thresholds:
     confidence: float
     min_noise_units: float
     max_prior_sd_ratio: float
+    max_extrapolation_spans: float
 
     @property
     def delta_chi2(self) -> float:

@@ -719,6 +719,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     if size_series and size_series["artefact"]:
         # measured: the baseline fits once its heaps are as large as the measured ones
         decision = dataclasses.replace(decision, named_cause=FINITE_HEAP_SIZE, reason=diagnosis.HEAP_TOO_SMALL)
+    elif size_series and size_series["unseparated"]:
+        # heap size moves the misfit towards the data, by an amount not known at the measured size:
+        # a physical candidate fitted to it may be absorbing heap size
+        decision = dataclasses.replace(decision, named_cause=None, reason=diagnosis.SIZE_NOT_SEPARATED)
     by_name = {r.name: r for r in results}
 
     # 4-5. the named (else leading) candidate's residuals and gain
@@ -853,7 +857,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                         if size_series else None),
         "measurements_fitted": {"values": [float(v) for v in y_fit], "uncertainties": [float(v) for v in u_fit],
                                 "what": ("the measurements moved to the diagnosis's heap size (size series)"
-                                         if size_series else "the measurements as given")},
+                                         if size_series and size_series["applied"] else "the measurements as given")},
         "runner_up": decision.runner_up, "log10_margin": _num(decision.log10_margin),
         "next_measurement": next_m,
         # proposed conditions a candidate's design could not simulate (left out of its ranking)
@@ -881,6 +885,14 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 FINITE_HEAP_SIZE = "finite_heap_size"
 
 
+def series_seeds(dscale: dict, particles: int) -> list[int]:
+    """The seeds of the size series' heaps of ``particles``: the baseline's at the diagnosis's own
+    size (they are its heaps), the scale's ``size_series_seeds`` at the others (null: the baseline's)."""
+    seeds = list(range(dscale["seeds"]))
+    chosen = dscale.get("size_series_seeds")
+    return seeds if particles == dscale["particles"] or chosen is None else [int(k) for k in chosen]
+
+
 def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_settings: list[Setting], seeds: list[int],
                            runs: Path, settings_of: list, ms, y: np.ndarray, u: np.ndarray, base, base_samples: dict,
                            heap_particles, thresholds) -> dict:
@@ -894,9 +906,9 @@ def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_setti
     dscale = tables["scale"]["diagnosis"]
     n_diag = dscale["particles"]
     sizes = sorted(set(dscale["size_series"]) | {n_diag})
-    samples = {n: (_samples(campaign, _at_particles(tables, n), e, heap_settings, seeds, runs,
+    samples = {n: (_samples(campaign, _at_particles(tables, n), e, heap_settings, series_seeds(dscale, n), runs,
                             f"size series, {n} particles") if n != n_diag else base_samples) for n in sizes}
-    y_c, u_c, rows = y.copy(), u.copy(), []
+    y_c, u_c, rows, spans = y.copy(), u.copy(), [], 0.0
     for i, (s, m) in enumerate(zip(settings_of, ms)):
         if s.kind != "heap":
             continue
@@ -906,6 +918,7 @@ def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_setti
             counts += [n] * len(vals)
             values += list(vals)
         fit = finite_size.extrapolate(counts, values)
+        spans = max(spans, fit.spans_beyond(heap_particles))
         shift, se = fit.shift(n_diag, heap_particles)
         target, target_se = fit.value(heap_particles)
         gap = float(y[i] - base.sim_mean[i])
@@ -920,13 +933,22 @@ def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_setti
                      "heaps": [int(c) for c in fit.counts]})
     corrected = diagnosis.residuals(y_c, u_c, [observable_values(base_samples, s, m.observable)
                                                for s, m in zip(settings_of, ms)], flag_z=thresholds.flag_z)
-    verdict = finite_size.size_verdict(base.p_value, corrected.p_value, rows, thresholds.discrepancy_p)
+    verdict = finite_size.size_verdict(base.p_value, corrected.p_value, rows, thresholds.discrepancy_p,
+                                       spans_beyond=spans, max_spans=thresholds.max_extrapolation_spans)
+    if not verdict.supported:   # the line is not used so far beyond its sizes: the measurements as given
+        y_c, u_c = y.copy(), u.copy()
+    needed = (None if verdict.supported else
+              f"the measured heaps' size lies {spans:.2f} spans of the series beyond it (at most "
+              f"{thresholds.max_extrapolation_spans:g}): state their grain count (heap_particles), or simulate "
+              "the baseline's heaps nearer to it (diagnosis.size_series)")
     return {"particles": n_diag, "sizes": sizes, "target_particles": heap_particles,
             "target": ("the measured heaps' stated size" if heap_particles else
                        "not stated: a heap far larger than its grains (N^-1/3 -> 0)"),
             "form": "m(N) = m_inf + b N^(-1/3), least squares over every heap (post.finite_size)",
             "measurements": rows, "chi2_corrected": corrected.chi2, "p_value_corrected": corrected.p_value,
-            "moved": verdict.moved, "artefact": verdict.artefact,
+            "moved": verdict.moved, "artefact": verdict.artefact, "spans_beyond": verdict.spans_beyond,
+            "supported": verdict.supported, "unseparated": verdict.unseparated, "needed": needed,
+            "applied": verdict.supported,
             "y_corrected": [float(v) for v in y_c], "u_corrected": [float(v) for v in u_c]}
 
 
@@ -950,7 +972,7 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     heaps = [s for s in settings if s.kind == "heap"]
     if dscale.get("size_series") and heaps:   # as diagnose: the series replaces the size check
         for n in sorted(set(dscale["size_series"]) - {dscale["particles"]}):
-            stages.append(("size series", _at_particles(tables, n), [(heaps, seeds)]))
+            stages.append(("size series", _at_particles(tables, n), [(heaps, series_seeds(dscale, n))]))
     elif dscale.get("size_check_particles") and heaps:
         large = _at_particles(tables, dscale["size_check_particles"])
         stages.append(("size check", large, [(heaps, seeds)]))
@@ -974,8 +996,44 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
                     cached = is_cached(job, failures_count=st in proposals)
                     rows.append({"stage": what, "kind": job.kind, "particles": particles, "cached": cached,
                                  "rubber_fraction": st.rubber_fraction if job.kind == "heap" else None,
-                                 "core_s": _measured_core_seconds(job) if cached else None})
+                                 "core_s": _measured_core_seconds(job) if cached else None,
+                                 "proposal": st in proposals, "job": job})
     return {"dataset": data.dataset, "scale": scale, "candidates": list(exts), "runs": rows}
+
+
+def run_planned(rows: list[dict], stages: list[str], workers: int = 1, max_particles: int | None = None) -> int:
+    """Run the uncached runs of `plan`'s ``rows`` whose stage is in ``stages`` (a candidate's name,
+    "baseline", "size series", "size check"), the largest heaps first, ``workers`` at a time; each
+    finished run carries its bank entry (`python -m post.bank add --runs DIR` keeps it);
+    ``max_particles``: heaps of at most that many (a session's share of a long plan). A proposal's
+    failure is recorded, as the diagnosis would; any other failure stops. Returns the runs made."""
+    unknown = sorted(set(stages) - {r["stage"] for r in rows})
+    if unknown:
+        raise config.TableError(f"stages {unknown}: not in this plan (its stages: "
+                                f"{', '.join(dict.fromkeys(r['stage'] for r in rows))})")
+    todo = sorted((r for r in rows if r["stage"] in stages and not r["cached"]
+                   and (max_particles is None or (r["particles"] or 0) <= max_particles)),
+                  key=lambda r: -(r["particles"] or 0))
+    done = 0
+
+    def report(r: dict) -> None:
+        nonlocal done
+        done += 1
+        print(f"[plan] {done}/{len(todo)}: {r['stage']}, {r['kind']}"
+              + (f" of {r['particles']} particles" if r["particles"] else ""), file=sys.stderr, flush=True)
+
+    if workers > 1 and len(todo) > 1:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+            futures = {pool.submit(execute_or_failure if r["proposal"] else execute, r["job"]): r for r in todo}
+            for f in as_completed(futures):
+                f.result()
+                report(futures[f])
+    else:
+        for r in todo:
+            (execute_or_failure if r["proposal"] else execute)(r["job"])
+            report(r)
+    return done
 
 
 def _measured_core_seconds(job: Job) -> float | None:
@@ -1306,7 +1364,10 @@ def report(d: dict) -> str:
                       f"{ss['form']}, extrapolated to the measured heaps ({ss['target']}). Moved there, the "
                       f"measurements give the baseline chi2 {ss['chi2_corrected']:.2f}, p = {ss['p_value_corrected']:.3g}"
                       + (": the simulated heap is too small." if ss["artefact"] else
-                         "; the candidates are fitted to the measurements so moved."), "",
+                         "; the candidates are fitted to the measurements so moved." if ss.get("applied", True) else
+                         f". Not applied: {ss['needed']}; the candidates are fitted to the measurements as given"
+                         + (", and no physical cause is named while heap size moves the misfit towards them."
+                            if ss.get("unseparated") else ".")), "",
                   "| # | observable | simulated | at the measured size (se) | shift (se) | share of the gap (se) | lack of fit p |",
                   "|---|---|---|---|---|---|---|"]
         for r in ss["measurements"]:
@@ -1550,6 +1611,11 @@ def main(argv: list[str] | None = None) -> int:
         if name == "plan":
             p.add_argument("--measured", required=True)
             p.add_argument("--candidates", nargs="*", default=None)
+            p.add_argument("--run", nargs="+", metavar="STAGE", default=None,
+                           help="run the uncached runs of these stages (a candidate's name, baseline, "
+                                "'size series'), the largest heaps first")
+            p.add_argument("--workers", type=int, default=1, help="simulations at a time, with --run")
+            p.add_argument("--max-particles", type=int, default=None, help="with --run: heaps of at most this many")
             continue
         p.add_argument("--workers", type=int, default=1, help="simulations at a time (each of the scale's ranks)")
         p.add_argument("--cached-only", action="store_true",
@@ -1637,7 +1703,11 @@ def main(argv: list[str] | None = None) -> int:
             tables = config.load_tables(root, args.scale)
             e = restitution_of(args.restitution, tables["repose"]["heap"]["restitution_mapping"])
             p = plan(root, args.scale, Path(args.measured), e, Path(args.runs), args.candidates)
-            df = pd.DataFrame(p["runs"])
+            if args.run:
+                made = run_planned(p["runs"], args.run, args.workers, args.max_particles)
+                print(f"{made} runs made; keep them: python -m post.bank add --runs {args.runs}")
+                return 0
+            df = pd.DataFrame(p["runs"]).drop(columns=["job"])
             df["particles"] = df["particles"].fillna(0).astype(int)
             table = df.groupby(["stage", "kind", "particles"], sort=False).agg(runs=("cached", "size"),
                                                                                cached=("cached", "sum"))

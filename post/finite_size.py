@@ -65,6 +65,15 @@ class Extrapolation:
         g = np.array([1.0, t])
         return float(self.intercept + self.slope * t), float(math.sqrt(max(g @ self.covariance @ g, 0.0)))
 
+    def spans_beyond(self, particles) -> float:
+        """How far ``particles`` (None: the limit) lies outside the simulated sizes, in N^(-1/3) and
+        in units of the series' own span (0 inside it): a line fitted over a span says little
+        about a size more than about one span away."""
+        t = float(size_variable(particles)[0])
+        ts = size_variable(self.sizes)
+        lo, hi = float(ts.min()), float(ts.max())
+        return max(0.0, lo - t, t - hi) / (hi - lo)
+
     def shift(self, from_particles, to_particles) -> tuple[float, float]:
         """Change of the expected value from one size to another (None: the limit), with its se."""
         dt = float(size_variable(to_particles)[0] - size_variable(from_particles)[0])
@@ -117,21 +126,34 @@ class SizeVerdict:
 
     ``p_value`` the baseline's chi-square p-value at the diagnosis size, ``p_value_corrected`` with
     each heap measurement's simulated value moved to the target size; ``moved`` whether some shift
-    is significant (beyond two standard errors) and towards its measurement. ``artefact``: the
-    misfit is finite heap size (discrepant as simulated, not at the target size, a significant
-    shift towards the measurement): the simulated heap is too small.
+    is significant (beyond two standard errors) and towards its measurement. ``supported``: the
+    target lies at most ``max_spans`` of the series' span beyond it (``spans_beyond``).
+    ``artefact``: the misfit is finite heap size (discrepant as simulated, not at the target size,
+    a significant shift towards the measurement, the target supported): the simulated heap is too
+    small. ``unseparated``: discrepant, a significant shift towards the measurement, but the target
+    beyond the series: how much of the misfit is heap size is not known, and a physical candidate
+    fitted to it could be absorbing heap size.
     """
 
     p_value: float
     p_value_corrected: float
     moved: bool
     artefact: bool
+    supported: bool = True
+    spans_beyond: float = 0.0
+    unseparated: bool = False
 
 
-def size_verdict(p_value: float, p_value_corrected: float, shifts: Sequence[dict], discrepancy_p: float) -> SizeVerdict:
+def size_verdict(p_value: float, p_value_corrected: float, shifts: Sequence[dict], discrepancy_p: float,
+                 spans_beyond: float = 0.0, max_spans: float = math.inf) -> SizeVerdict:
     """`SizeVerdict` of the baseline's p-values and the per-measurement ``shifts`` (each with
-    ``shift``, ``shift_se``, ``residual`` = simulated at the diagnosis size - measured)."""
+    ``shift``, ``shift_se``, ``residual`` = simulated at the diagnosis size - measured);
+    ``spans_beyond`` the target's distance from the series (`Extrapolation.spans_beyond`), allowed
+    up to ``max_spans``."""
     moved = any(abs(r["shift"]) > 2.0 * r["shift_se"] and r["shift"] * r["residual"] < 0 for r in shifts)
-    artefact = bool(p_value < discrepancy_p and p_value_corrected >= discrepancy_p and moved)
+    supported = bool(spans_beyond <= max_spans)
+    discrepant = p_value < discrepancy_p
+    artefact = bool(discrepant and p_value_corrected >= discrepancy_p and moved and supported)
     return SizeVerdict(p_value=float(p_value), p_value_corrected=float(p_value_corrected), moved=bool(moved),
-                       artefact=artefact)
+                       artefact=artefact, supported=supported, spans_beyond=float(spans_beyond),
+                       unseparated=bool(discrepant and moved and not supported))

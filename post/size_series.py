@@ -5,7 +5,8 @@
 
 Every heap setting of the measured-data file (one composition a setting, `post.diagnosis_study`) is
 simulated with the baseline model at each count of the scale's ``diagnosis.size_series`` (or
-``--particles``) and the diagnosis's seeds 0 .. n-1, through the diagnosis's run cache (``--runs``:
+``--particles``) and the diagnosis's seeds (`post.diagnosis_study.series_seeds`: the baseline's at its
+own size, ``diagnosis.size_series_seeds`` above it; ``--seeds N``: 0 .. N-1 at every count), through the diagnosis's run cache (``--runs``:
 a run done for the diagnosis or its size check is the same run here, and the reverse). A heap
 larger than the funnel holds gets the extended funnel (`post.diagnosis_study.funnel_for`).
 
@@ -30,16 +31,16 @@ from post.io import write_csv
 __all__ = ["series_jobs", "run_series", "main"]
 
 
-def series_jobs(tables: dict, restitution_e: dict, settings: list, particles: list[int], seeds: list[int],
+def series_jobs(tables: dict, restitution_e: dict, settings: list, particles: list[int], seeds: dict[int, list[int]],
                 runs: Path) -> list[tuple[dict, ds.Job]]:
     """(row stub, job) per heap: setting by setting in order (the pure sand heap first), each at every
-    count and seed, the largest counts first (the longest runs start first, so two workers finish
-    together)."""
+    count and its seeds (``seeds``: count -> seeds), the largest counts first (the longest runs start
+    first, so two workers finish together)."""
     out = []
     for s in settings:
         for n in sorted(particles, reverse=True):
             at = ds._at_particles(tables, n)
-            for k in seeds:
+            for k in seeds[n]:
                 out.append(({"setting": s.label, "rubber_fraction": s.rubber_fraction, "particles": n, "seed": k},
                             ds.prepare(at, restitution_e, s, k, runs)))
     return out
@@ -66,7 +67,8 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
     if len(particles) < 3:
         raise config.TableError(f"{root}/decks/scales/{scale}.yaml: field 'diagnosis.size_series': at least three "
                                 f"particle counts are needed to extrapolate in heap size (got {particles})")
-    seeds = list(range(n_seeds if n_seeds is not None else dscale["seeds"]))
+    # --seeds: that many at every count; else the diagnosis's (`series_seeds`: fewer above its own size)
+    seeds = {n: list(range(n_seeds)) if n_seeds is not None else ds.series_seeds(dscale, n) for n in particles}
     settings = sorted({s for s in ds.measured_arrays(data).settings if s.kind == "heap"})
     if not settings:
         raise config.TableError(f"{measured_path}: no repose or segregation measurement: no heap to size")

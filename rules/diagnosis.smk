@@ -1,6 +1,6 @@
 # Measured-data diagnosis (decks/extensions.yaml, decks/diagnosis.yaml, post/diagnosis_study.py,
 # post/diagnosis.py):
-#   snakemake --cores 2 diagnose   --config measured=FILE [scale=S] [candidates=a,b]
+#   snakemake --cores 2 diagnose   --config measured=FILE [scale=S] [candidates=a,b or none]
 #                                                                    -> results/[S/]diagnosis/<dataset>/
 #   snakemake --cores 2 synthesize --config truth=FILE [scale=S]     -> results/[S/]synthetic/<dataset>.yaml
 # A measured-data or truth file is validated here, at parse time: a bad file stops the workflow
@@ -11,8 +11,9 @@ from post.measured import MeasuredDataError, load_measured, load_truth
 DIAGNOSIS_RUNS = f"{OUT}/diagnosis/runs"   # shared by every dataset: runs are cached by deck content
 DIAGNOSIS_SCALE = TABLES["scale"]["diagnosis"]
 PARTICLE_MATERIALS = [m for m, v in TABLES["materials"]["materials"].items() if "density" in v]
-# a subset of decks/extensions.yaml's candidates (default: all of them)
+# a subset of decks/extensions.yaml's candidates (default: all of them; "none": the baseline alone)
 CANDIDATES = [c for c in str(config.get("candidates", "")).split(",") if c]
+BASELINE_ALONE = CANDIDATES == ["none"]
 
 try:
     MEASURED = load_measured(config.get("measured", "decks/measured/paper.yaml"), workflow.basedir)
@@ -84,7 +85,7 @@ rule diagnosis:
         tables=lambda w: {k: TABLES[k] for k in ("materials", "repose", "restitution", "segregation")},
         scale=DIAGNOSIS_SCALE,
         ranks=DIAGNOSIS_SCALE["ranks"],
-        candidates=("--candidates " + " ".join(CANDIDATES)) if CANDIDATES else "",
+        candidates="--candidates" if BASELINE_ALONE else ("--candidates " + " ".join(CANDIDATES)) if CANDIDATES else "",
     threads: 2
     wildcard_constraints:
         dataset=MEASURED.dataset,

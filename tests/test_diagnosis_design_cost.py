@@ -37,7 +37,7 @@ def test_the_plan_counts_each_stage_of_the_papers_data(root, tmp_path, heap_seed
     assert _heaps(rows, "baseline") == 2 * seeds
     # the size series at every count but the diagnosis's own (whose heaps are the baseline's)
     for n in set(dscale["size_series"]) - {dscale["particles"]}:
-        assert _heaps(rows, "size series", n) == 2 * seeds
+        assert _heaps(rows, "size series", n) == 2 * len(dscale["size_series_seeds"])
     assert _heaps(rows, "size check") == 0
     # rubber size leaves the sand heap's deck unchanged (no rubber in it): the mixture alone, at the
     # spaced points (the baseline 1.0 is not one of them: its heaps are the baseline's)
@@ -172,3 +172,20 @@ def test_the_cost_projection_takes_measured_heaps_and_projects_the_rest_per_clas
 def test_the_cost_projection_refuses_a_class_with_no_measured_heap():
     with pytest.raises(ValueError, match="no measured heap of class rubber"):
         diagnosis_study.project_core_seconds([_row(6000, 0.0, 300.0), _row(6000, 1.0, None)])
+
+
+def test_the_size_series_seeds_are_the_baselines_at_its_size_and_the_scales_above(root):
+    dscale = config.load_tables(root, "default")["scale"]["diagnosis"]
+    assert diagnosis_study.series_seeds(dscale, dscale["particles"]) == list(range(dscale["seeds"]))
+    assert diagnosis_study.series_seeds({**dscale, "size_series_seeds": [1]}, 24000) == [1]
+    assert diagnosis_study.series_seeds({**dscale, "size_series_seeds": None}, 24000) == list(range(dscale["seeds"]))
+
+
+def test_running_a_plan_refuses_a_stage_it_does_not_have(root, tmp_path):
+    p = diagnosis_study.plan(root, "default", root / "decks" / "measured" / "paper.yaml", E, tmp_path / "runs",
+                             ["cohesion"])
+    with pytest.raises(config.TableError, match=r"stages \['moisture'\]: not in this plan .*cohesion"):
+        diagnosis_study.run_planned(p["runs"], ["cohesion", "moisture"])
+    # nothing to run: a stage whose runs are all cached, or heaps all above the bound, runs nothing
+    assert diagnosis_study.run_planned(p["runs"], ["cohesion"], max_particles=100) == 0
+    assert not (tmp_path / "runs").exists()

@@ -92,3 +92,27 @@ def test_a_series_table_is_fitted_drawn_and_a_two_size_table_refused(tmp_path, c
     table[table["particles"] != 24000].to_csv(path, index=False)
     assert size_series.main(["fit", "--table", str(path), "--out", str(out)]) == 2
     assert "at least three heap sizes" in capsys.readouterr().err
+
+
+def test_a_target_beyond_the_series_is_measured_in_spans():
+    rng = np.random.default_rng(3)
+    n, v = series(rng)
+    fit = fs.extrapolate(n, v)
+    ts = fs.size_variable(fit.sizes)
+    span = ts.max() - ts.min()
+    assert fit.spans_beyond(int(fit.sizes[1])) == 0.0                      # inside the series
+    assert fit.spans_beyond(None) == pytest.approx(ts.min() / span)        # the limit: N^-1/3 = 0
+    # a size one span below the smallest N^-1/3: (t_min - span)^-3 particles
+    assert fit.spans_beyond((ts.min() - span) ** -3.0) == pytest.approx(1.0)
+    assert fit.spans_beyond((ts.max() + 0.5 * span) ** -3.0) == pytest.approx(0.5)  # smaller than the smallest
+
+
+def test_an_extrapolation_beyond_the_allowed_spans_separates_nothing():
+    towards = [{"shift": 3.0, "shift_se": 0.6, "residual": -6.0}]
+    inside = fs.size_verdict(1e-6, 0.2, towards, 0.01, spans_beyond=0.8, max_spans=1.0)
+    assert inside.artefact and inside.supported and not inside.unseparated
+    beyond = fs.size_verdict(1e-6, 0.2, towards, 0.01, spans_beyond=1.7, max_spans=1.0)
+    assert not beyond.artefact and not beyond.supported and beyond.unseparated
+    # beyond, but heap size does not move the misfit towards the measurement: nothing to separate
+    away = [{"shift": -3.0, "shift_se": 0.6, "residual": -6.0}]
+    assert not fs.size_verdict(1e-6, 0.2, away, 0.01, spans_beyond=1.7, max_spans=1.0).unseparated

@@ -36,3 +36,4 @@ diagnosis:
   in_default_target: true   # the paper's data against every candidate: 92 heaps, about 4 hours on 2 cores (projected; `plan` counts them)
   size_check_particles: 12000   # the paper's heap size: a discrepancy gone there is finite size, not physics
   size_series: [6000, 12000, 24000]   # finite heap size measured and extrapolated (post.finite_size; 24,000: an extended funnel)
+  size_series_seeds: [1]   # one heap at 12,000 and at 24,000 (about 4 and 23 times a 6000 heap), seed 1: the sand heap's 24,000 ran with it; the seed noise is the 6000 replicates'

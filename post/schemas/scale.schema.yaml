@@ -88,3 +88,9 @@ properties:
         uniqueItems: true
         items: {type: integer, minimum: 10}
         description: "finite heap size: the baseline's heaps at these particle counts (the scale's own among them), extrapolated in 1/N to the laboratory's heap (post.finite_size); null - the size check alone"
+      size_series_seeds:
+        type: [array, "null"]
+        minItems: 1
+        uniqueItems: true
+        items: {type: integer, minimum: 0}
+        description: "the seeds of the heaps at each size_series count above the scale's own (whose heaps are the baseline's, with its seeds): the replicates at the scale's size give the seed noise; null - the baseline's seeds at every size"

@@ -8,4 +8,4 @@ properties:
   scale: {type: string, description: "a scale of decks/scales/ (default, smoke, paper)"}
   measured: {type: string, description: "a measured-data file to diagnose (diagnose target)"}
   truth: {type: string, description: "a truth file to synthesize measured data from (synthesize target)"}
-  candidates: {type: string, description: "comma-separated candidates of decks/extensions.yaml to diagnose against"}
+  candidates: {type: string, description: "comma-separated candidates of decks/extensions.yaml to diagnose against (none: the baseline alone)"}
