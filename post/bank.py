@@ -37,7 +37,7 @@ import sys
 from datetime import date
 from pathlib import Path
 
-__all__ = ["MEASUREMENT_VERSION", "liggghts_build", "bank_key", "entry_path", "lookup", "entry_of", "status",
+__all__ = ["MEASUREMENT_VERSION", "liggghts_build", "bank_key", "entry_path", "entry_of_job", "lookup", "entry_of", "status",
            "add_from_runs", "verify", "DEFAULT_BANK", "main"]
 
 #: Raised whenever the code that turns a dump into observables changes what it reads (see module doc).
@@ -85,8 +85,8 @@ def enabled(bank: Path | None) -> Path | None:
     return path if path.is_dir() else None
 
 
-def lookup(job, bank: Path | None = None) -> dict | None:
-    """The banked observables of ``job`` (base units), or None when it is not banked."""
+def entry_of_job(job, bank: Path | None = None) -> dict | None:
+    """The whole bank entry of ``job`` (observables, cost, payload), or None when it is not banked."""
     root = enabled(bank)
     if root is None:
         return None
@@ -95,7 +95,13 @@ def lookup(job, bank: Path | None = None) -> dict | None:
     if not path.exists():
         return None
     entry = json.loads(path.read_text())
-    return entry["observables"] if entry.get("bank_key") == key else None
+    return entry if entry.get("bank_key") == key else None
+
+
+def lookup(job, bank: Path | None = None) -> dict | None:
+    """The banked observables of ``job`` (base units), or None when it is not banked."""
+    entry = entry_of_job(job, bank)
+    return None if entry is None else entry["observables"]
 
 
 def entry_of(job, observables: dict, cost: dict) -> dict:

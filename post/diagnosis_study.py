@@ -908,35 +908,19 @@ def size_series_correction(campaign: Campaign, tables: dict, e: dict, heap_setti
     sizes = sorted(set(dscale["size_series"]) | {n_diag})
     samples = {n: (_samples(campaign, _at_particles(tables, n), e, heap_settings, series_seeds(dscale, n), runs,
                             f"size series, {n} particles") if n != n_diag else base_samples) for n in sizes}
-    y_c, u_c, rows, spans = y.copy(), u.copy(), [], 0.0
-    for i, (s, m) in enumerate(zip(settings_of, ms)):
-        if s.kind != "heap":
-            continue
-        counts, values = [], []
-        for n in sizes:
-            vals = observable_values(samples[n], s, m.observable)
-            counts += [n] * len(vals)
-            values += list(vals)
-        fit = finite_size.extrapolate(counts, values)
-        spans = max(spans, fit.spans_beyond(heap_particles))
-        shift, se = fit.shift(n_diag, heap_particles)
-        target, target_se = fit.value(heap_particles)
-        gap = float(y[i] - base.sim_mean[i])
-        y_c[i] = y[i] - shift
-        u_c[i] = math.hypot(u[i], se)
-        rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
-                     "measured": float(y[i]), "simulated": float(base.sim_mean[i]), "residual": -gap,
-                     "at_target": target, "at_target_se": target_se, "shift": shift, "shift_se": se,
-                     "share": shift / gap if gap else None, "share_se": se / abs(gap) if gap else None,
-                     "slope_per_inverse_cube_root": fit.slope, "lack_of_fit_p": _num(fit.lack_of_fit_p),
-                     "sizes": [int(n) for n in fit.sizes], "means": [float(v) for v in fit.means],
-                     "heaps": [int(c) for c in fit.counts]})
-    corrected = diagnosis.residuals(y_c, u_c, [observable_values(base_samples, s, m.observable)
-                                               for s, m in zip(settings_of, ms)], flag_z=thresholds.flag_z)
-    verdict = finite_size.size_verdict(base.p_value, corrected.p_value, rows, thresholds.discrepancy_p,
-                                       spans_beyond=spans, max_spans=thresholds.max_extrapolation_spans)
-    if not verdict.supported:   # the line is not used so far beyond its sizes: the measurements as given
-        y_c, u_c = y.copy(), u.copy()
+    series_of = [None if s.kind != "heap" else
+                 ([n for n in sizes for _ in observable_values(samples[n], s, m.observable)],
+                  [v for n in sizes for v in observable_values(samples[n], s, m.observable)])
+                 for s, m in zip(settings_of, ms)]
+    base_values = [observable_values(base_samples, s, m.observable) for s, m in zip(settings_of, ms)]
+    c = finite_size.size_correction(
+        y, u, base.sim_mean, series_of, n_diag, heap_particles, base.p_value,
+        lambda yc, uc: diagnosis.residuals(yc, uc, base_values, flag_z=thresholds.flag_z).p_value,
+        thresholds.discrepancy_p, thresholds.max_extrapolation_spans)
+    verdict, spans, y_c, u_c = c.verdict, c.verdict.spans_beyond, c.y, c.u
+    corrected = diagnosis.residuals(c.y_moved, c.u_moved, base_values, flag_z=thresholds.flag_z)
+    rows = [{"index": ms[r["i"]].index, "observable": ms[r["i"]].observable, "conditions": ms[r["i"]].conditions,
+             **{k: v for k, v in r.items() if k != "i"}, "lack_of_fit_p": _num(r["lack_of_fit_p"])} for r in c.rows]
     needed = (None if verdict.supported else
               f"the measured heaps' size lies {spans:.2f} spans of the series beyond it (at most "
               f"{thresholds.max_extrapolation_spans:g}): state their grain count (heap_particles), or simulate "
@@ -1039,10 +1023,13 @@ def run_planned(rows: list[dict], stages: list[str], workers: int = 1, max_parti
 def _measured_core_seconds(job: Job) -> float | None:
     """A finished heap's wall time times its MPI ranks (heap.json); None for a drop or a failure."""
     summary = Path(job.workdir) / "heap.json"
-    if job.kind != "heap" or not summary.exists():
+    if job.kind != "heap":
         return None
-    h = json.loads(summary.read_text())
-    return float(h["wall_time_s"]) * int(h.get("ranks", 1))
+    if summary.exists():
+        h = json.loads(summary.read_text())
+        return float(h["wall_time_s"]) * int(h.get("ranks", 1))
+    entry = bank.entry_of_job(job)   # a banked heap ran elsewhere: its entry keeps the cost
+    return float(entry["cost"]["core_s"]) if entry and entry.get("cost", {}).get("core_s") else None
 
 
 def heap_cost_class(rubber_fraction: float) -> str:
@@ -1053,26 +1040,43 @@ def heap_cost_class(rubber_fraction: float) -> str:
 
 def project_core_seconds(rows: list[dict]) -> dict:
     """The heaps' cost in core-seconds from `plan`'s rows: measured where a heap ran (``core_s``),
-    else its particles times the median core-seconds per particle of the measured heaps of its
-    class (`heap_cost_class`), with that ratio's range. Refuses to project a class of which no heap
-    has run (no number from nothing). Returns ``measured_s``, ``projected_s`` and ``per_particle``
-    (class -> (median, min, max, n measured))."""
+    else projected from the measured heaps of its class (`heap_cost_class`). A heap's cost grows
+    faster than its particles (the discharge through the fixed outlet lasts longer, and each step
+    costs more: measured 411, 1527 and 9317 core-s at 6000, 12,000 and 24,000), so where the
+    class's measured heaps have two or more sizes the projection is the power law
+    core_s = c N^k fitted to them in log-log (least squares); with one size it is per particle
+    (k = 1), said as such. Refuses to project a class of which no heap has run (no number from
+    nothing). Returns ``measured_s``, ``projected_s`` and ``model`` (class -> dict of ``exponent``,
+    ``per_particle`` (median, min, max of the measured ratios), ``n`` measured, ``sizes``)."""
     heaps = [r for r in rows if r["kind"] == "heap"]
-    per_particle = {}
+    model = {}
     for cls in sorted({heap_cost_class(r["rubber_fraction"]) for r in heaps}):
-        ratios = [r["core_s"] / r["particles"] for r in heaps
-                  if heap_cost_class(r["rubber_fraction"]) == cls and r["core_s"] is not None]
-        if ratios:
-            per_particle[cls] = (float(np.median(ratios)), min(ratios), max(ratios), len(ratios))
+        measured = [(r["particles"], r["core_s"]) for r in heaps
+                    if heap_cost_class(r["rubber_fraction"]) == cls and r["core_s"] is not None]
+        if not measured:
+            continue
+        n, c = np.array(measured, dtype=float).T
+        ratios = c / n
+        if len(np.unique(n)) >= 2:
+            k, log_c0 = np.polyfit(np.log(n), np.log(c), 1)
+        else:
+            k, log_c0 = 1.0, float(np.log(np.median(ratios)))
+        model[cls] = {"exponent": float(k), "log_c0": float(log_c0), "n": len(measured),
+                      "sizes": sorted(int(v) for v in np.unique(n)),
+                      "per_particle": (float(np.median(ratios)), float(ratios.min()), float(ratios.max()))}
     missing = [r for r in heaps if r["core_s"] is None and not r["cached"]]
-    unknown = sorted({heap_cost_class(r["rubber_fraction"]) for r in missing} - set(per_particle))
+    unknown = sorted({heap_cost_class(r["rubber_fraction"]) for r in missing} - set(model))
     if unknown:
         raise ValueError(f"no measured heap of class {', '.join(unknown)} in the run cache: its cost is not projected")
+
+    def projected(r):
+        m = model[heap_cost_class(r["rubber_fraction"])]
+        return float(np.exp(m["log_c0"]) * r["particles"] ** m["exponent"])
+
     return {"measured_s": sum(r["core_s"] for r in heaps if r["core_s"] is not None),
-            "projected_s": sum(r["particles"] * per_particle[heap_cost_class(r["rubber_fraction"])][0]
-                               for r in missing),
+            "projected_s": sum(projected(r) for r in missing),
             "n_measured": sum(r["core_s"] is not None for r in heaps), "n_projected": len(missing),
-            "per_particle": per_particle}
+            "model": model}
 
 
 # --------------------------------------------------------------------------- power
@@ -1723,8 +1727,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"\nheap cost: {cost['n_measured']} heaps measured, {cost['measured_s'] / 3600:.2f} core-hours; "
                   f"{cost['n_projected']} to run, {cost['projected_s'] / 3600:.2f} core-hours projected "
                   f"(drops not counted: about a second each)")
-            for cls, (med, lo, hi, n) in cost["per_particle"].items():
-                print(f"  {cls}: {1e3 * med:.1f} core-ms per particle (median of {n}; {1e3 * lo:.1f}-{1e3 * hi:.1f})")
+            for cls, m in cost["model"].items():
+                med, lo, hi = m["per_particle"]
+                form = (f"core-s ~ N^{m['exponent']:.2f}, fitted to {m['n']} heaps of {len(m['sizes'])} sizes"
+                        if len(m["sizes"]) >= 2 else f"per particle: {m['n']} heaps of one size")
+                print(f"  {cls}: {form} ({1e3 * med:.1f} core-ms per particle, median; {1e3 * lo:.1f}-{1e3 * hi:.1f})")
             print(f"  on 2 cores: {(cost['measured_s'] + cost['projected_s']) / 7200:.2f} hours for every heap, "
                   f"{cost['projected_s'] / 7200:.2f} for those to run")
             return 0

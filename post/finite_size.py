@@ -22,13 +22,14 @@ explains, to fit the candidates to what is left, and to name finite heap size it
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import stats
 
-__all__ = ["Extrapolation", "extrapolate", "size_variable", "SizeVerdict", "size_verdict"]
+__all__ = ["Extrapolation", "extrapolate", "size_variable", "SizeVerdict", "size_verdict", "SizeCorrection",
+           "size_correction"]
 
 
 def size_variable(particles) -> np.ndarray:
@@ -157,3 +158,61 @@ def size_verdict(p_value: float, p_value_corrected: float, shifts: Sequence[dict
     return SizeVerdict(p_value=float(p_value), p_value_corrected=float(p_value_corrected), moved=bool(moved),
                        artefact=artefact, supported=supported, spans_beyond=float(spans_beyond),
                        unseparated=bool(discrepant and moved and not supported))
+
+
+@dataclass(frozen=True)
+class SizeCorrection:
+    """A dataset's heap measurements moved to the measured heaps' size (`size_correction`).
+
+    ``y``, ``u``: (M,) the measurements as the candidates are fitted to them (moved by the size
+    shift with its se added where the extrapolation is supported, else as given); ``rows``: per heap
+    measurement its fit, shift and share of the baseline's gap; ``verdict`` the `SizeVerdict`;
+    ``applied`` whether the measurements were moved; ``y_moved``, ``u_moved`` the moved ones either way
+    (what the verdict judged).
+    """
+
+    y: np.ndarray
+    u: np.ndarray
+    rows: list
+    verdict: SizeVerdict
+    applied: bool
+    y_moved: np.ndarray
+    u_moved: np.ndarray
+
+
+def size_correction(y: np.ndarray, u: np.ndarray, simulated: np.ndarray, series: Sequence, diagnosis_particles: int,
+                    target_particles, p_value: float, p_value_of: Callable[[np.ndarray, np.ndarray], float],
+                    discrepancy_p: float, max_spans: float) -> SizeCorrection:
+    """Move each heap measurement by its size shift from ``diagnosis_particles`` to
+    ``target_particles`` (None: the large-heap limit) and judge whether heap size explains the misfit.
+
+    ``y``, ``u``, ``simulated``: (M,) measurements, their standard uncertainties and the baseline's
+    mean at the diagnosis size (base units); ``series``: (M,) per measurement None (not a heap's) or
+    ``(particles, values)``, one entry per simulated heap of the series (`extrapolate`);
+    ``p_value``: the baseline's chi-square p at the diagnosis size; ``p_value_of(y, u)``: the same
+    test against moved measurements. The shifts' se enters the moved uncertainty in quadrature.
+    Beyond ``max_spans`` of the series' span (`Extrapolation.spans_beyond`) nothing is moved.
+    """
+    y, u, simulated = (np.asarray(a, dtype=float) for a in (y, u, simulated))
+    y_c, u_c, rows, spans = y.copy(), u.copy(), [], 0.0
+    for i, item in enumerate(series):
+        if item is None:
+            continue
+        fit = extrapolate(*item)
+        spans = max(spans, fit.spans_beyond(target_particles))
+        shift, se = fit.shift(diagnosis_particles, target_particles)
+        target, target_se = fit.value(target_particles)
+        gap = float(y[i] - simulated[i])
+        y_c[i] = y[i] - shift
+        u_c[i] = math.hypot(u[i], se)
+        rows.append({"i": i, "measured": float(y[i]), "simulated": float(simulated[i]), "residual": -gap,
+                     "at_target": target, "at_target_se": target_se, "shift": shift, "shift_se": se,
+                     "share": shift / gap if gap else None, "share_se": se / abs(gap) if gap else None,
+                     "slope_per_inverse_cube_root": fit.slope, "lack_of_fit_p": fit.lack_of_fit_p,
+                     "sizes": [int(n) for n in fit.sizes], "means": [float(v) for v in fit.means],
+                     "heaps": [int(c) for c in fit.counts]})
+    verdict = size_verdict(p_value, p_value_of(y_c, u_c), rows, discrepancy_p, spans_beyond=spans, max_spans=max_spans)
+    # the line is not used so far beyond its sizes: then the candidates see the measurements as given
+    fit_y, fit_u = (y_c, u_c) if verdict.supported else (y.copy(), u.copy())
+    return SizeCorrection(y=fit_y, u=fit_u, rows=rows, verdict=verdict, applied=verdict.supported,
+                          y_moved=y_c, u_moved=u_c)

@@ -21,14 +21,16 @@ import argparse
 import json
 import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from post import bank, config, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
 
-__all__ = ["series_jobs", "run_series", "main"]
+__all__ = ["series_jobs", "run_series", "fit_table", "SeriesEmulator", "emulator_from_table", "size_power", "main"]
 
 
 def series_jobs(tables: dict, restitution_e: dict, settings: list, particles: list[int], seeds: dict[int, list[int]],
@@ -128,6 +130,79 @@ def fit_table(table: pd.DataFrame, target=None) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+@dataclass(frozen=True)
+class SeriesEmulator:
+    """A size series as an emulator of the baseline's heaps: per observable the fitted line
+    m(N) = intercept + slope N^(-1/3) (`post.finite_size.extrapolate`), and the (K, K) covariance
+    ``seed_cov`` of the heaps' residuals about their lines (pooled over every heap: a heap's
+    observables scatter together), K = len(``observables``)."""
+
+    observables: tuple
+    intercept: np.ndarray
+    slope: np.ndarray
+    seed_cov: np.ndarray
+
+    def mean(self, particles: int) -> np.ndarray:
+        """(K,) expected observables of a heap of ``particles``."""
+        return self.intercept + self.slope * float(finite_size.size_variable([particles])[0])
+
+    def heaps(self, rng, particles: list[int]) -> np.ndarray:
+        """(len(particles), K) one seed draw per heap."""
+        noise = rng.multivariate_normal(np.zeros(len(self.observables)), self.seed_cov, size=len(particles))
+        return np.array([self.mean(n) for n in particles]) + noise
+
+
+def emulator_from_table(table: pd.DataFrame, observables: list[str], setting: str | None = None) -> SeriesEmulator:
+    """`SeriesEmulator` of one setting's rows of a series table (`run_series`; default: its first setting)."""
+    setting = setting or table["setting"].iloc[0]
+    g = table[table["setting"] == setting]
+    missing = [o for o in observables if o not in g or g[o].isna().any()]
+    if missing:
+        raise ValueError(f"setting {setting!r}: no value of {', '.join(missing)} for every heap")
+    fits = [finite_size.extrapolate(g["particles"].to_numpy(), g[o].to_numpy()) for o in observables]
+    t = finite_size.size_variable(g["particles"].to_numpy())
+    resid = np.column_stack([g[o].to_numpy() - (f.intercept + f.slope * t) for o, f in zip(observables, fits)])
+    return SeriesEmulator(tuple(observables), np.array([f.intercept for f in fits]), np.array([f.slope for f in fits]),
+                          resid.T @ resid / (len(g) - 2))
+
+
+def size_power(emulator: SeriesEmulator, layout: list[int], diagnosis_particles: int, truth_particles: int,
+               stated: bool, noise: np.ndarray, replicates: int, thresholds, datasets: int, rng) -> dict:
+    """How often a diagnosis names finite heap size (`post.finite_size.size_correction`) in datasets
+    drawn as `post.diagnosis_study.synthesize` draws them from the baseline's heaps of
+    ``truth_particles``: the mean of ``replicates`` seed draws plus the instrument's ``noise`` (K,),
+    with the uncertainty of a measured mean. Each dataset's own series is drawn at ``layout`` (one
+    count per heap; the heaps at ``diagnosis_particles`` are its baseline). ``stated``: the dataset
+    states its heaps' size (else the large-heap limit is the target). Returns the counts and rates
+    of a discrepant baseline, of finite heap size named, and of size not separated, with
+    Clopper-Pearson 95 % intervals."""
+    from post import diagnosis
+    from post.stats import clopper_pearson
+
+    at_diag = [i for i, n in enumerate(layout) if n == diagnosis_particles]
+    counts = {"discrepant": 0, "named": 0, "not_separated": 0}
+    for _ in range(datasets):
+        heaps = emulator.heaps(rng, layout)
+        truth = emulator.heaps(rng, [truth_particles] * replicates)
+        y = truth.mean(axis=0) + rng.normal(0.0, noise)
+        u = np.sqrt(noise**2 + truth.var(axis=0, ddof=1) / replicates)
+        base_values = [heaps[at_diag, k] for k in range(len(emulator.observables))]
+        base = diagnosis.residuals(y, u, base_values, flag_z=thresholds.flag_z)
+        c = finite_size.size_correction(
+            y, u, base.sim_mean, [(layout, heaps[:, k]) for k in range(len(emulator.observables))],
+            diagnosis_particles, truth_particles if stated else None, base.p_value,
+            lambda yc, uc: diagnosis.residuals(yc, uc, base_values, flag_z=thresholds.flag_z).p_value,
+            thresholds.discrepancy_p, thresholds.max_extrapolation_spans)
+        counts["discrepant"] += base.p_value < thresholds.discrepancy_p
+        counts["named"] += c.verdict.artefact
+        counts["not_separated"] += c.verdict.unseparated
+    row = {"truth_particles": truth_particles, "stated": stated, "datasets": datasets}
+    for k, v in counts.items():
+        lo, hi = clopper_pearson(v, datasets)
+        row.update({k: v / datasets, f"{k}_lo": lo, f"{k}_hi": hi})
+    return row
+
+
 def plot_series(table: pd.DataFrame, fits: pd.DataFrame, path: Path, observables=("angle_lab", "angle_slicing")) -> None:
     """Each heap's value against N^(-1/3) (dots), the fitted line down to the limit (0) and the
     extrapolated value with its 95 % band; one panel per setting and observable."""
@@ -183,7 +258,40 @@ def main(argv: list[str] | None = None) -> int:
     f.add_argument("--out", type=Path, required=True, help="CSV of the extrapolations")
     f.add_argument("--figure", type=Path)
     f.add_argument("--target", type=int, help="particles of the measured heaps (default: the large-heap limit)")
+    pw = sub.add_parser("power", help="how often a diagnosis names finite heap size, from a series table as emulator")
+    pw.add_argument("--root", type=Path, default=Path("."))
+    pw.add_argument("--scale", default="default", help="its diagnosis block gives the layout of a dataset's series")
+    pw.add_argument("--table", type=Path, required=True)
+    pw.add_argument("--observables", nargs="+", default=["angle_lab", "angle_slicing"])
+    pw.add_argument("--truth-particles", type=int, nargs="+", required=True)
+    pw.add_argument("--datasets", type=int, default=2000)
+    pw.add_argument("--seed", type=int, default=0)
+    pw.add_argument("--out", type=Path, required=True, help="CSV of the rates")
     args = ap.parse_args(argv)
+    if args.command == "power":
+        from post import diagnosis
+        try:
+            tables = config.load_tables(args.root, args.scale)
+            dscale = tables["scale"]["diagnosis"]
+            thresholds = diagnosis.load_thresholds(args.root / "decks" / "diagnosis.yaml")
+            emulator = emulator_from_table(pd.read_csv(args.table), args.observables)
+        except (config.TableError, ValueError) as err:
+            print(f"error: {args.table}: {err}", file=sys.stderr)
+            return 2
+        from post.tables import load_table
+        noise = np.array([float(load_table(args.root / "decks" / "diagnosis.yaml", "diagnosis")["measurement_noise"][o])
+                          for o in args.observables])
+        sizes = sorted(set(dscale["size_series"]) | {dscale["particles"]})
+        layout = [n for n in sizes for _ in ds.series_seeds(dscale, n)]
+        rng = np.random.default_rng(args.seed)
+        rows = [size_power(emulator, layout, dscale["particles"], n, stated, noise, dscale["replicates"], thresholds,
+                           args.datasets, rng)
+                for n in args.truth_particles for stated in (True, False)]
+        out = pd.DataFrame(rows)
+        write_csv(out, args.out)
+        print(f"layout of a dataset's series: {layout}; seed sd {np.sqrt(np.diag(emulator.seed_cov)).round(3).tolist()}")
+        print(out.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+        return 0
     if args.command == "fit":
         table = pd.read_csv(args.table)
         try:

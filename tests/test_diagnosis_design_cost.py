@@ -3,6 +3,7 @@ stage (the baseline, the size check, each candidate's design), deduplicated by d
 deduplicates them; `--cached-only` recomputes from the run cache and refuses when a run is missing."""
 
 import json
+import math
 
 import pytest
 
@@ -161,9 +162,13 @@ def test_the_cost_projection_takes_measured_heaps_and_projects_the_rest_per_clas
                                     "core_s": None, "cached": False}]
     cost = diagnosis_study.project_core_seconds(rows)
     assert cost["measured_s"] == 480.0 and cost["n_measured"] == 3 and cost["n_projected"] == 2
-    # with sand: 0.05 and 0.04 s per particle, median 0.045; rubber 0.01
-    assert cost["per_particle"]["with sand"][:2] == pytest.approx((0.045, 0.04))
-    assert cost["projected_s"] == pytest.approx(10_000 * 0.045 + 2000 * 0.01)
+    # with sand: two sizes, a power law through them (300 core-s at 6000, 120 at 3000); rubber: one
+    # size, per particle (0.01 s)
+    k = math.log(300.0 / 120.0) / math.log(2.0)
+    assert cost["model"]["with sand"]["exponent"] == pytest.approx(k)
+    assert cost["model"]["with sand"]["per_particle"][:2] == pytest.approx((0.045, 0.04))
+    assert cost["model"]["rubber"]["exponent"] == 1.0
+    assert cost["projected_s"] == pytest.approx(300.0 * (10_000 / 6000) ** k + 2000 * 0.01)
     # a recorded failure is cached without a cost: nothing to project, nothing measured
     assert diagnosis_study.project_core_seconds([_row(6000, 0.0, 300.0), _row(500, 1.0, None, cached=True)])[
         "projected_s"] == 0.0

@@ -2,12 +2,15 @@
 planted series (a known line in N^(-1/3) plus Gaussian seed noise, generated here)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy import stats as sps
 
 from post import finite_size as fs
+
+ROOT = Path(__file__).resolve().parents[1]
 
 SIZES = (6000, 12000, 24000)
 
@@ -116,3 +119,32 @@ def test_an_extrapolation_beyond_the_allowed_spans_separates_nothing():
     # beyond, but heap size does not move the misfit towards the measurement: nothing to separate
     away = [{"shift": -3.0, "shift_se": 0.6, "residual": -6.0}]
     assert not fs.size_verdict(1e-6, 0.2, away, 0.01, spans_beyond=1.7, max_spans=1.0).unseparated
+
+
+def test_the_size_power_finds_a_planted_size_and_not_a_null():
+    """The paper's sand series (docs/data/size_series_sand_default.csv: its lines and seed
+    covariance) as emulator, drawn at the truth of tests/truths/sand-heap-12000.yaml (twice the
+    diagnosis's heap; measured at 2000 datasets by ``python -m post.size_series power``: named 0.937,
+    CP 95 % 0.925-0.947, docs/diagnosis-rule.md), names finite heap size in most datasets, at the
+    diagnosis's own size almost never, and with the size unstated (the limit, beyond the series)
+    never: then it is 'not separated'."""
+    import pandas as pd
+
+    from post import diagnosis, size_series
+    from post.stats import clopper_pearson
+
+    table = pd.read_csv(ROOT / "docs" / "data" / "size_series_sand_default.csv")
+    emulator = size_series.emulator_from_table(table, ["angle_lab", "angle_slicing"])
+    assert emulator.seed_cov.shape == (2, 2) and emulator.seed_cov[0, 0] > 0
+    thresholds = diagnosis.load_thresholds(ROOT / "decks" / "diagnosis.yaml")
+    rng = np.random.default_rng(11)
+    args = dict(layout=[6000] * 3 + [12000, 24000], diagnosis_particles=6000, noise=np.array([1.0, 1.0]),
+                replicates=3, thresholds=thresholds, datasets=300)
+    planted = size_series.size_power(emulator, truth_particles=12000, stated=True, rng=rng, **args)
+    null = size_series.size_power(emulator, truth_particles=6000, stated=True, rng=rng, **args)
+    unstated = size_series.size_power(emulator, truth_particles=12000, stated=False, rng=rng, **args)
+    print(f"named: planted {planted['named']:.3f} {clopper_pearson(round(planted['named'] * 300), 300)}, "
+          f"null {null['named']:.3f}, unstated {unstated['named']:.3f} (not separated {unstated['not_separated']:.3f})")
+    assert planted["named"] >= 0.8
+    assert null["named"] <= 0.02
+    assert unstated["named"] == 0.0 and unstated["not_separated"] >= 0.8

@@ -1,0 +1,111 @@
+"""Finite heap size, planted and found, at the default scale, through real Snakemake runs.
+
+The truth of ``tests/truths/sand-heap-12000.yaml`` is the baseline model itself with sand heaps of
+12,000 particles, twice the default scale's 6000: a dataset whose only "missing physics" is a
+larger heap. Its synthetic file states the heaps' size (``heap_particles``), as a laboratory
+would state its heaps' grain count; the diagnosis, at 6000 particles, must find that its heap is
+too small (the size series: 6000 x 3, 12,000 and 24,000, `post.finite_size`). The magnitude is
+the measured power table's (``python -m post.size_series power``, docs/diagnosis-rule.md: named in
+0.937 of 2000 emulated datasets, CP 95 % 0.925-0.947; at the diagnosis's own size 0.000). The
+null, ``sand-heap-6000.yaml``, must name nothing; the planted file without its size (the
+large-heap limit, beyond the series) must say that heap size is not separated.
+
+Every heap (the truths' replicates, the baseline's and the series') is a banked run (`post.bank`,
+verified by tests/test_bank.py): what runs live is Snakemake, the restitution drops and every step
+of the synthesis and the diagnosis; no heap is simulated here (asserted).
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from post import diagnosis
+from post.diagnosis_study import FINITE_HEAP_SIZE
+from tests.conftest import ROOT, copy_project
+
+pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
+
+TRUTHS = ROOT / "tests" / "truths"
+
+
+def snakemake(work, *args, timeout=1800):
+    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args], cwd=work,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def diagnose(work, measured, name):
+    proc = snakemake(work, "diagnose", "--config", f"measured={measured}", "candidates=none")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    return json.loads((work / "results" / "diagnosis" / name / "diagnosis.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def heap_size(tmp_path_factory):
+    work = copy_project(tmp_path_factory.mktemp("heap-size"))
+    out = {}
+    for name in ("sand-heap-12000", "sand-heap-6000"):
+        proc = snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
+        assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+        measured = work / "results" / "synthetic" / f"{name}.yaml"
+        out[name] = (diagnose(work, measured, name), yaml.safe_load(measured.read_text()))
+    # the planted dataset as a laboratory file that does not say how many grains its heaps held
+    data = dict(out["sand-heap-12000"][1], dataset="sand-heap-unstated")
+    del data["heap_particles"]
+    unstated = work / "measured" / "sand-heap-unstated.yaml"
+    unstated.parent.mkdir()
+    unstated.write_text(yaml.safe_dump(data, sort_keys=False))
+    out["unstated"] = (diagnose(work, unstated, "sand-heap-unstated"), data)
+    return work, out
+
+
+def test_no_heap_is_simulated_every_one_is_banked(heap_size):
+    work, out = heap_size
+    heaps = work / "results" / "diagnosis" / "runs" / "heaps"
+    simulated = sorted(p.parent.name for p in heaps.rglob("log.txt")) if heaps.exists() else []
+    assert simulated == [], f"heaps simulated instead of taken from the bank: {simulated}"
+    # the second and third datasets ask for nothing the first did not (drops at the proposals included)
+    assert out["sand-heap-6000"][0]["n_dem_runs"] == 0 and out["unstated"][0]["n_dem_runs"] == 0
+
+
+def test_a_larger_heap_is_named_as_the_simulated_heap_too_small(heap_size):
+    _, out = heap_size
+    d, data = out["sand-heap-12000"]
+    assert data["heap_particles"] == 12000
+    assert d["baseline"]["p_value"] < d["thresholds"]["discrepancy_p"]
+    assert d["named_cause"] == FINITE_HEAP_SIZE, d["reason"]
+    assert d["reason"] == diagnosis.HEAP_TOO_SMALL
+    ss = d["size_series"]
+    assert ss["applied"] and ss["spans_beyond"] == 0.0 and ss["target_particles"] == 12000
+    assert ss["p_value_corrected"] >= d["thresholds"]["discrepancy_p"]
+    assert ss["sizes"] == [6000, 12000, 24000]
+    # both angles rise with the heap; at least one significantly, towards its measurement
+    assert all(r["shift"] > 0 for r in ss["measurements"])
+    assert any(r["shift"] > 2 * r["shift_se"] and r["residual"] < 0 for r in ss["measurements"])
+    assert [r["heaps"] for r in ss["measurements"]] == [[3, 1, 1]] * 2
+
+
+def test_the_same_heap_size_finds_nothing(heap_size):
+    _, out = heap_size
+    d, data = out["sand-heap-6000"]
+    assert data["heap_particles"] == 6000
+    assert d["named_cause"] is None
+    assert d["reason"] == diagnosis.NO_DISCREPANCY
+    assert all(r["shift"] == pytest.approx(0.0, abs=1e-12) for r in d["size_series"]["measurements"])
+
+
+def test_an_unstated_heap_size_is_not_separated_from_missing_physics(heap_size):
+    _, out = heap_size
+    d, _ = out["unstated"]
+    planted, _ = out["sand-heap-12000"]
+    assert d["baseline"]["p_value"] == pytest.approx(planted["baseline"]["p_value"])
+    assert d["named_cause"] is None
+    assert d["reason"] == diagnosis.SIZE_NOT_SEPARATED
+    ss = d["size_series"]
+    assert ss["target_particles"] is None and not ss["applied"] and ss["unseparated"]
+    assert ss["spans_beyond"] > d["thresholds"]["max_extrapolation_spans"]
+    assert "heap_particles" in ss["needed"]
+    # nothing was moved: the measurements the diagnosis went on with are the file's
+    assert d["measurements_fitted"]["what"] == "the measurements as given"
