@@ -2,8 +2,9 @@
 
     python -m post.bank status [--bank DIR]                 entries, stale ones, size
     python -m post.bank add --runs DIR [--bank DIR]         bank every finished run under a run cache
-    python -m post.bank verify --count N --seed S [--kinds drop heap] [--max-particles N]
-                                                            run N banked runs again, compare
+    python -m post.bank verify --count N --seed S [--kinds drop heap] [--max-particles N] [--prefix M]
+                                                            run N banked runs again, compare (and the
+                                                            start of M larger heaps, by fingerprint)
 
 An entry (``bank/runs/<kind>/<key[:2]>/<key>.json``, text) holds one finished run's observables and
 its cost, never its dumps. Its key is the SHA-256 of everything that determines the observables:
@@ -38,11 +39,16 @@ from datetime import date
 from pathlib import Path
 
 __all__ = ["MEASUREMENT_VERSION", "liggghts_build", "bank_key", "entry_path", "entry_of_job", "lookup", "entry_of", "status",
-           "add_from_runs", "verify", "DEFAULT_BANK", "main"]
+           "add_from_runs", "verify", "choose_prefix", "verify_prefix", "trajectory_of", "TRAJECTORY_STEPS",
+           "DEFAULT_BANK", "main"]
 
 #: Raised whenever the code that turns a dump into observables changes what it reads (see module doc).
 MEASUREMENT_VERSION = 1
 DEFAULT_BANK = Path(__file__).resolve().parent.parent / "bank"
+#: A heap's entry keeps its thermo rows up to this step (`post.liggghts.thermo_rows`): its trajectory's
+#: fingerprint, which `verify_prefix` compares with a run of the same deck stopped there (a heap too
+#: large to run again whole in CI: the fill of a 6000-particle default heap is about 20,600 steps).
+TRAJECTORY_STEPS = 20000
 #: The payload fields of a job that choose how its dump is measured (the rest is in its deck key).
 MEASUREMENT_FIELDS = ("cut_fraction", "disagreement_deg")
 
@@ -104,16 +110,26 @@ def lookup(job, bank: Path | None = None) -> dict | None:
     return None if entry is None else entry["observables"]
 
 
-def entry_of(job, observables: dict, cost: dict) -> dict:
-    """The bank entry of a finished run: key, observables, cost, what was measured how, and the
-    job's payload (to run it again: ``verify``)."""
+def entry_of(job, observables: dict, cost: dict, trajectory: list[str] | None = None) -> dict:
+    """The bank entry of a finished run: key, observables, cost, what was measured how, the
+    job's payload (to run it again: ``verify``) and, for a heap, its ``trajectory`` fingerprint
+    (thermo rows up to `TRAJECTORY_STEPS`)."""
     p = job.payload
     describe = {"label": p.get("label"), "seed": p.get("seed"),
                 **({"particles": p["context"]["n_particles"]} if job.kind == "heap" else {})}
     return {"bank_key": bank_key(job), "job_key": job.key, "kind": job.kind, **describe,
             "observables": observables, "cost": cost, "measurement": measurement_of(job),
             "liggghts": liggghts_build(), "ranks": p.get("context", {}).get("ranks", 1),
-            "recorded": date.today().isoformat(), "payload": p}
+            "recorded": date.today().isoformat(), "payload": p,
+            **({"trajectory": trajectory} if trajectory else {})}
+
+
+def trajectory_of(workdir: Path) -> list[str] | None:
+    """A finished heap's fingerprint from its screen (None without one)."""
+    from post import liggghts
+
+    screen = Path(workdir) / "screen.txt"
+    return liggghts.thermo_rows(screen.read_text(errors="replace"), TRAJECTORY_STEPS) if screen.exists() else None
 
 
 def entries(bank: Path) -> list[tuple[Path, dict]]:
@@ -157,6 +173,10 @@ def add_from_runs(runs: Path, bank: Path) -> int:
         entry = rec.get("bank")
         if not entry:
             continue
+        if entry["kind"] == "heap" and "trajectory" not in entry:   # a run banked before fingerprints
+            trajectory = trajectory_of(done.parent)
+            if trajectory:
+                entry["trajectory"] = trajectory
         path = entry_path(bank, entry["kind"], entry["bank_key"])
         path.parent.mkdir(parents=True, exist_ok=True)
         # key order kept: a template iterates the context's mappings (the deck's text depends on it)
@@ -178,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     v.add_argument("--kinds", nargs="+", default=["drop", "heap"])
     v.add_argument("--max-particles", type=int, default=6000)
     v.add_argument("--workdir", type=Path, required=True)
+    v.add_argument("--prefix", type=int, default=0, metavar="N",
+                   help="also N heaps above --max-particles, of planted datasets first, by their trajectory's start")
     r = sub.add_parser("reference", help="keep a banked heap's final particles as a reference state")
     r.add_argument("--run", type=Path, required=True, help="the heap's run directory (final.vtk, observables.json)")
     r.add_argument("--name", required=True)
@@ -195,7 +217,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "add":
         print(f"{add_from_runs(args.runs, args.bank)} runs banked from {args.runs}")
         return 0
-    return verify(args.bank, args.count, args.seed, args.kinds, args.max_particles, args.workdir)
+    code = verify(args.bank, args.count, args.seed, args.kinds, args.max_particles, args.workdir)
+    if args.prefix:
+        code = max(code, verify_prefix(args.bank, args.prefix, args.seed, args.max_particles, args.workdir))
+    return code
 
 
 def job_of(entry: dict, workdir: Path):
@@ -265,6 +290,51 @@ def verify(bank: Path, count: int, seed: int, kinds, max_particles: int, workdir
             os.environ["DEM_BANK"] = previous
     return 1 if failures else 0
 
+
+
+def choose_prefix(bank: Path, count: int, seed: int, min_particles: int) -> list[tuple[Path, dict]]:
+    """``count`` heaps with a fingerprint and more than ``min_particles``, drawn by ``seed``: heaps of
+    synthetic (planted) datasets first (seed at or above `post.diagnosis_study.SYNTHETIC_SEED_BASE`),
+    then the rest."""
+    from post.diagnosis_study import SYNTHETIC_SEED_BASE
+
+    rng = random.Random(seed)
+    pool = [(p, e) for p, e in entries(bank) if e["kind"] == "heap" and e.get("trajectory") and not is_stale(e)
+            and e.get("particles", 0) > min_particles]
+    planted = [pe for pe in pool if (pe[1].get("seed") or 0) >= SYNTHETIC_SEED_BASE]
+    rest = [pe for pe in pool if pe not in planted]
+    rng.shuffle(planted)
+    rng.shuffle(rest)
+    return (planted + rest)[:count]
+
+
+def verify_prefix(bank: Path, count: int, seed: int, min_particles: int, workdir: Path) -> int:
+    """Run the start of ``count`` large banked heaps again (`choose_prefix`; up to
+    `TRAJECTORY_STEPS`) and require their fingerprints exactly. What it verifies: that the payload
+    renders the banked deck (the key), and that this LIGGGHTS build follows the same trajectory
+    from it; the measurement of a final state is verified by the reference states, and whole runs
+    by `verify`. Exit code 1 on any difference or when no heap has a fingerprint."""
+    from post import heap
+
+    chosen = choose_prefix(bank, count, seed, min_particles)
+    if not chosen:
+        print(f"bank verify: no heap above {min_particles} particles with a fingerprint in {bank}", file=sys.stderr)
+        return 1
+    failures = 0
+    for _, entry in chosen:
+        job = job_of(entry, workdir)
+        p = job.payload
+        rows = heap.trajectory_prefix(Path(job.workdir), p["context"], p["funnel"], TRAJECTORY_STEPS)
+        banked = entry["trajectory"]
+        first = next((i for i, (a, b) in enumerate(zip(banked, rows)) if a != b), None)
+        same = first is None and len(rows) == len(banked)
+        print(f"bank verify: heap {entry.get('label', '')} of {entry.get('particles')} particles seed "
+              f"{entry.get('seed')}: " + (f"same trajectory to step {rows[-1].split()[0]} ({len(rows)} thermo rows)"
+                                           if same else f"DIFFERENT trajectory at row {first}: banked "
+                                           f"{banked[first] if first is not None else len(banked)!r}, now "
+                                           f"{rows[first] if first is not None else len(rows)!r}"), flush=True)
+        failures += not same
+    return 1 if failures else 0
 
 
 # --------------------------------------------------------------------------- reference states

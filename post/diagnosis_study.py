@@ -293,7 +293,8 @@ def execute(job: Job) -> tuple[dict, bool]:
         cost = _heap_cost(workdir)
     tmp = workdir / ".observables.json.tmp"
     # the bank's entry rides along: `python -m post.bank add --runs DIR` keeps it in the repository
-    tmp.write_text(json.dumps({"key": job.key, "observables": obs, "bank": bank.entry_of(job, obs, cost)}, indent=2))
+    entry = bank.entry_of(job, obs, cost, bank.trajectory_of(workdir) if job.kind == "heap" else None)
+    tmp.write_text(json.dumps({"key": job.key, "observables": obs, "bank": entry}, indent=2))
     os.replace(tmp, done)
     (workdir / FAILED).unlink(missing_ok=True)
     return obs, True

@@ -204,6 +204,24 @@ def progress_line(context: Mapping, values: Mapping[str, float], markers: set) -
             f"funnel, kinetic energy {values['KinEng'] / threshold:.3g} x the settling threshold")
 
 
+def prepare_heap(workdir: str | Path, context: dict, geometry: Mapping) -> Path:
+    """Write one heap's deck and funnel mesh into ``workdir`` (emptying its snapshots); the deck's path."""
+    workdir = Path(workdir)
+    (workdir / "snapshots").mkdir(parents=True, exist_ok=True)
+    for old in (workdir / "snapshots").glob("*"):
+        old.unlink()
+    deck = liggghts.render_deck("heap.in.j2", context, workdir / "heap.in")
+    funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
+    return deck
+
+
+def trajectory_prefix(workdir: str | Path, context: dict, geometry: Mapping, until_step: int) -> list[str]:
+    """The heap's thermo rows up to ``until_step`` (`post.liggghts.thermo_rows`), from a run of its
+    deck stopped there: what `post.bank` compares with a banked heap's fingerprint."""
+    deck = prepare_heap(workdir, context, geometry)
+    return liggghts.run_until_step(deck, until_step, ranks=context["ranks"])
+
+
 def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_fraction: float,
              progress_every_s: float = 30.0) -> dict:
     """Render and run one heap in ``workdir``; check it; write and return ``heap.json``.
@@ -225,9 +243,7 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
             return previous  # the same deck already ran to completion here
     for stale in ("heap.json", "final.vtk"):
         (workdir / stale).unlink(missing_ok=True)
-    for old in (workdir / "snapshots").glob("*"):
-        old.unlink()
-    funnel.write_funnel_stl(geometry, workdir / context["funnel_stl"])
+    prepare_heap(workdir, context, geometry)
     run = liggghts.run_liggghts(deck, ranks=context["ranks"], rayleigh_limit=context["rayleigh_limit"],
                                 hertz_limit=context["hertz_limit"], label=workdir.name,
                                 progress_every_s=progress_every_s, describe=lambda values, markers: progress_line(context, values, markers))

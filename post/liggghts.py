@@ -89,6 +89,58 @@ def parse_thermo(text: str) -> list[dict[str, list[float]]]:
     return blocks
 
 
+def thermo_rows(text: str, until_step: int) -> list[str]:
+    """The thermo rows of a LIGGGHTS screen as printed (whitespace-normalised), in order, up to the
+    first row at or past ``until_step``: a run's trajectory fingerprint, compared exactly (the runs
+    are bit-reproducible, and the rows print 8 significant digits of the kinetic energies)."""
+    rows, columns = [], None
+    for line in text.splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            columns = words
+        elif columns and line.startswith("Loop time"):
+            columns = None
+        elif columns and len(words) == len(columns) and words[0].isdigit():
+            rows.append(" ".join(words))
+            if int(words[0]) >= until_step:
+                break
+    return rows
+
+
+def run_until_step(deck: str | Path, until_step: int, ranks: int = 1) -> list[str]:
+    """Run ``deck`` in its directory only until its screen prints a thermo row at or past
+    ``until_step``, then stop it; returns `thermo_rows` up to there (the screen in screen.txt).
+    Raises `LiggghtsError` when the run ends (or errs) before reaching the step."""
+    deck = Path(deck).resolve()
+    workdir = deck.parent
+    screen, log = workdir / "screen.txt", workdir / "log.txt"
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    if ranks <= 1:
+        env = {k: v for k, v in env.items() if not k.startswith(("SLURM_", "PMIX_", "PMI_"))}
+    reached = False
+    with open(screen, "w") as out:
+        proc = subprocess.Popen(_command(deck, log, ranks), cwd=workdir, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, errors="replace", env=env)
+        try:
+            columns = None
+            for line in proc.stdout:
+                out.write(line)
+                words = line.split()
+                if words[:1] == ["Step"]:
+                    columns = words
+                elif columns and len(words) == len(columns) and words[0].isdigit() and int(words[0]) >= until_step:
+                    reached = True
+                    break
+        finally:
+            proc.kill()
+            proc.wait()
+    text = screen.read_text(errors="replace")
+    if not reached:
+        raise LiggghtsError(f"LIGGGHTS run {deck} ended before step {until_step}\n--- last lines of {screen} ---\n"
+                            f"{_tail(screen)}")
+    return thermo_rows(text, until_step)
+
+
 def mpi_launcher(ranks: int, environ: Mapping[str, str] | None = None) -> list[str]:
     """The command prefix that starts ``ranks`` MPI processes: none for one rank; ``srun`` in a
     SLURM job's batch script (an MPI job: the job's own tasks and the cluster's MPI wiring;

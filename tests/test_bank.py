@@ -91,3 +91,43 @@ def test_randomly_drawn_banked_runs_run_again_to_the_same_observables(tmp_path, 
     assert bank.verify(BANK, 2, seed, ("drop", "heap"), 1500, tmp_path) == 0
     out = capsys.readouterr().out
     assert out.count("same observables") == 2 and "DIFFERENT" not in out
+
+
+def _verify_seed() -> int:
+    return int(os.environ.get("BANK_VERIFY_SEED", int.from_bytes(os.urandom(4), "little")))
+
+
+def test_every_banked_heap_keeps_the_start_of_its_trajectory():
+    heaps = _entries("heap")
+    assert all(e.get("trajectory") for _, e in heaps), [p.name for p, e in heaps if not e.get("trajectory")]
+    for _, e in heaps:
+        steps = [int(row.split()[0]) for row in e["trajectory"]]
+        assert steps == sorted(steps) and steps[-1] >= bank.TRAJECTORY_STEPS > steps[-2]
+
+
+@pytest.mark.liggghts
+def test_a_changed_trajectory_is_found_where_it_changes(tmp_path, capsys):
+    """A copy of the bank with one smoke heap whose last fingerprint row is altered: the start of
+    the run matches row by row up to there, and the altered row is reported."""
+    path, entry = next((p, e) for p, e in _entries("heap") if e["particles"] <= 1500)
+    copy = tmp_path / "bank"
+    target = bank.entry_path(copy, "heap", entry["bank_key"])
+    target.parent.mkdir(parents=True)
+    altered = dict(entry, trajectory=entry["trajectory"][:-1] + [entry["trajectory"][-1].replace(" ", " 9", 1)])
+    target.write_text(json.dumps(altered, indent=1))
+    assert bank.verify_prefix(copy, 1, 0, 0, tmp_path / "work") == 1
+    out = capsys.readouterr().out
+    assert f"DIFFERENT trajectory at row {len(entry['trajectory']) - 1}" in out
+
+
+@pytest.mark.liggghts
+def test_a_large_banked_heap_of_a_planted_dataset_starts_on_its_banked_trajectory(tmp_path, capsys):
+    """One heap larger than CI can run whole (above the smoke scale's 1500 particles), of a planted
+    dataset (a truth's replicate: tests/truths/), drawn by this run's seed: its deck, rendered from
+    the entry's payload, run to step bank.TRAJECTORY_STEPS, prints the banked thermo rows exactly."""
+    seed = _verify_seed()
+    print(f"\nbank verification seed {seed} (BANK_VERIFY_SEED={seed} repeats this draw)")
+    (_, entry), = bank.choose_prefix(BANK, 1, seed, 1500)
+    assert entry["seed"] >= ds.SYNTHETIC_SEED_BASE and entry["particles"] > 1500
+    assert bank.verify_prefix(BANK, 1, seed, 1500, tmp_path) == 0
+    assert "same trajectory to step" in capsys.readouterr().out
