@@ -25,6 +25,9 @@ OUT = "results" if SCALE == "default" else f"results/{SCALE}"
 BASEDIR = workflow.basedir
 PYTHON = sys.executable
 CAPTIONS = f"{BASEDIR}/rules/captions"
+# a study step's first arguments (a shell string's {STUDY_ARGS}): it reads the tables the parse step
+# validated, at the same scale
+STUDY_ARGS = f"--root {BASEDIR} --scale {SCALE}"
 
 
 def study_params(*keys):
@@ -57,6 +60,12 @@ def caption_command(template, out, **tables):
 def then_captions(*commands):
     """Shell text to append to a rule's main command: its captions, their messages in the job's log."""
     return " && ( " + " && ".join(commands) + " ) >> {log} 2>&1"
+
+
+def then_caption(template, out="{output.caption}", **tables):
+    """``then_captions`` of a rule's one caption: rules/captions/``template`` rendered into ``out``
+    (by default the rule's ``caption`` output) with ``tables`` (``caption_command``)."""
+    return then_captions(caption_command(template, out, **tables))
 
 
 def mpi_resources(ranks):

@@ -84,7 +84,7 @@ rule equivalence_heap:
     benchmark:
         f"{OUT}/benchmarks/equivalence/{{variant}}/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.equivalence_study heap --root {BASEDIR} --scale {SCALE} --variant {wildcards.variant}"
+        "{PYTHON} -m post.equivalence_study heap {STUDY_ARGS} --variant {wildcards.variant}"
         " --case {wildcards.case} --seed {wildcards.seed} --restitution {input.restitution}"
         " --runs {EQUIVALENCE_RUNS}/{wildcards.variant} --out {output} > {log} 2>&1"
 
@@ -106,9 +106,9 @@ rule equivalence_summary:
     log:
         f"{OUT}/logs/equivalence/summary.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
+        + then_caption("heap_shortcuts.rst", tests="{output.table}")
 
 
 rule equivalence_bisect:
@@ -128,10 +128,10 @@ rule equivalence_bisect:
     log:
         f"{OUT}/logs/equivalence/bisect.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
         " --variants {BISECT_VARIANTS} --cases {SWEEP_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
+        + then_caption("heap_shortcuts.rst", tests="{output.table}")
 
 
 rule equivalence_sweeps:
@@ -150,9 +150,9 @@ rule equivalence_sweeps:
     log:
         f"{OUT}/logs/equivalence/sweeps.log",
     shell:
-        "{PYTHON} -m post.equivalence_study sweeps --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study sweeps {STUDY_ARGS} --heaps {input}"
         " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("sweeps.rst", "{output.caption}", limits="{output.limits}"))
+        + then_caption("sweeps.rst", limits="{output.limits}")
 
 
 rule equivalence_pair_rules:
@@ -174,10 +174,10 @@ rule equivalence_pair_rules:
     log:
         f"{OUT}/logs/equivalence/pair_rules.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
         " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("pair_rules.rst", "{output.caption}", tests="{output.table}"))
+        + then_caption("pair_rules.rst", tests="{output.table}")
 
 
 rule equivalence_pair_rules_power:
@@ -189,7 +189,7 @@ rule equivalence_pair_rules_power:
     log:
         f"{OUT}/logs/equivalence/pair_rules_power.log",
     shell:
-        "{PYTHON} -m post.equivalence_study power --root {BASEDIR} --scale {SCALE}"
+        "{PYTHON} -m post.equivalence_study power {STUDY_ARGS}"
         " --pilot pair_rules={input.pair_rules} --out {output} > {log} 2>&1"
 
 
@@ -203,7 +203,7 @@ rule equivalence_power:
     log:
         f"{OUT}/logs/equivalence/power.log",
     shell:
-        "{PYTHON} -m post.equivalence_study power --root {BASEDIR} --scale {SCALE}"
+        "{PYTHON} -m post.equivalence_study power {STUDY_ARGS}"
         " --pilot bisect={input.bisect} shortcut={input.shortcut} --out {output} > {log} 2>&1"
 
 
@@ -224,8 +224,8 @@ rule equivalence_powered:
     log:
         f"{OUT}/logs/equivalence/powered.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
         " --variants {POWERED_VARIANT} --cases {POWERED_CASES}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("heap_shortcuts.rst", "{output.caption}", tests="{output.table}"))
+        + then_caption("heap_shortcuts.rst", tests="{output.table}")
 

@@ -64,7 +64,7 @@ rule repose_calibrate:
     benchmark:
         f"{OUT}/benchmarks/repose/calibration/{{case}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study calibrate --root {BASEDIR} --scale {SCALE} --case {wildcards.case} --jobs {threads}"
+        "{PYTHON} -m post.repose_study calibrate {STUDY_ARGS} --case {wildcards.case} --jobs {threads}"
         " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output.result} --figure {output.figure} > {log} 2>&1"
 
 
@@ -91,7 +91,7 @@ rule repose_heap:
     benchmark:
         f"{OUT}/benchmarks/repose/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study heap --root {BASEDIR} --scale {SCALE} --case {wildcards.case} --seed {wildcards.seed}"
+        "{PYTHON} -m post.repose_study heap {STUDY_ARGS} --case {wildcards.case} --seed {wildcards.seed}"
         " --restitution {input.restitution} --calibration {input.calibration} --runs {REPOSE_RUNS}"
         " --out {output} > {log} 2>&1"
 
@@ -113,9 +113,9 @@ rule repose_summary:
     log:
         f"{OUT}/logs/repose/summary.log",
     shell:
-        "{PYTHON} -m post.repose_study summarize --root {BASEDIR} --scale {SCALE} --heaps {input.heaps}"
+        "{PYTHON} -m post.repose_study summarize {STUDY_ARGS} --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --methods {output.methods} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("repose_angles.rst", "{output.caption}", summary="{output.summary}"))
+        + then_caption("repose_angles.rst", summary="{output.summary}")
 
 
 rule repose_size_study:
@@ -142,6 +142,6 @@ rule repose_size_study:
     benchmark:
         f"{OUT}/benchmarks/repose/size_study.tsv"
     shell:
-        "{PYTHON} -m post.repose_study size --root {BASEDIR} --scale {SCALE} --restitution {input.restitution}"
+        "{PYTHON} -m post.repose_study size {STUDY_ARGS} --restitution {input.restitution}"
         " --runs {SIZE_STUDY_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"
-        + then_captions(caption_command("angle_vs_particles.rst", "{output.caption}", size="{output.table}"))
+        + then_caption("angle_vs_particles.rst", size="{output.table}")
