@@ -14,6 +14,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from post import config, repose  # noqa: E402
+from post.dumps import read_dump  # noqa: E402
 from post.repose_study import method_differences  # noqa: E402
 
 
@@ -23,7 +24,7 @@ def main(dirs):
     for root in dirs:
         for dump in sorted(Path(root).rglob("final.vtk")):
             case = next(p.parent.name for p in dump.parents if p.name.startswith("n") and p.name[1:].isdigit())
-            positions, radii, _ = repose.read_dump(dump)
+            positions, radii, _ = read_dump(dump)
             result = repose.measure_repose(positions, radii, disagreement_threshold_deg=threshold)
             rows.append({"dump": str(dump.parent), "case": f"{case} ({Path(root).name})", "n": len(radii),
                          **{k: v for k, v in result.to_dict().items() if not isinstance(v, list)}})

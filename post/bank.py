@@ -273,11 +273,12 @@ def save_reference(bank: Path, name: str, run_dir: Path) -> Path:
     reads it) and its observables as a reference state of the measurement code (`check_references`)."""
     import numpy as np
 
-    from post import diagnosis_study as ds, repose
+    from post import diagnosis_study as ds
+    from post.dumps import read_dump
 
     rec = json.loads((Path(run_dir) / "observables.json").read_text())
     entry = rec["bank"]
-    positions, radii, types = repose.read_dump(Path(run_dir) / "final.vtk")
+    positions, radii, types = read_dump(Path(run_dir) / "final.vtk")
     out = reference_dir(bank)
     out.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(out / f"{name}.npz", positions=positions, radii=radii, types=types)

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from post import config, repose, segregation, stats
+from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.liggghts import LiggghtsError
 from post.repose_study import restitution_of, rolling_frictions, run_case
@@ -117,7 +118,7 @@ def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> d
         return out
     out.update(angle_slicing_deg=run["angle_slicing_deg"], angle_conefit_deg=run["angle_conefit_deg"],
                angle_lab_deg=run["angle_lab_deg"], apex_height_mm=1e3 * run["apex_height"])
-    positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
+    positions, radii, type_ids = read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r = positions[in_heap], radii[in_heap]
     types = [m for m in case["composition"] if case["composition"][m] > 0]

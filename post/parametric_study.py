@@ -32,6 +32,7 @@ import pandas as pd
 from scipy import stats as scipy_stats
 
 from post import config, heap, parametric, repose, segregation, stats
+from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.stats import mean_ci95
 
@@ -55,7 +56,7 @@ def run_heap(tables: dict, key: str, seed: int, runs_root: Path) -> dict:
     context = parametric.heap_context({**config_, "id": key}, tables, scale["particles"], seed, ranks=scale["ranks"])
     workdir = runs_root / key / f"seed{seed}"
     summary = heap.run_heap(workdir, context, tables["repose"]["funnel"], tables["repose"]["heap"]["min_insert_fraction"])
-    positions, radii, types = repose.read_dump(workdir / "final.vtk")
+    positions, radii, types = read_dump(workdir / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r, is_a = positions[in_heap], radii[in_heap], types[in_heap] == 1  # type 1 is A (post.heap numbering)
     analysis = segregation.analyse_heap(p, r, is_a, cut_fraction=tables["segregation"]["cut_fraction"])
@@ -473,7 +474,7 @@ def plot_heaps(configs: list[dict], heaps: pd.DataFrame, cut_fraction: float, pa
         ax.set_axis_off()
     for ax, c in zip(axes.flat, shown):
         run = first.loc[c["key"]]
-        positions, radii, types = repose.read_dump(Path(run["workdir"]) / "final.vtk")
+        positions, radii, types = read_dump(Path(run["workdir"]) / "final.vtk")
         in_heap = repose.split_heap(positions, radii)
         p, r, is_a = positions[in_heap], radii[in_heap], types[in_heap] == 1
         apex, _ = segregation.heap_geometry(p, r)

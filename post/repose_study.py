@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from post import config, heap, repose
+from post.dumps import read_dump
 from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
@@ -68,7 +69,7 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
                                 particles, seed, ranks=scale["ranks"])
     workdir = run_dir(runs_root, case_id, rolling, particles, seed)
     summary = heap.run_heap(workdir, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
-    positions, radii, _ = repose.read_dump(workdir / "final.vtk")
+    positions, radii, _ = read_dump(workdir / "final.vtk")
     about = {"case": case_id, "seed": seed, "workdir": str(workdir),
              "rolling_friction": ";".join(f"{m}={v:.4g}" for m, v in rolling.items())}
     # A heap without a slope (a layer, a plateau) is flagged, its angles null: never a number in a mean.

@@ -25,6 +25,7 @@ import pandas as pd
 
 from post import config, repose, segregation
 from post import segregation_geometry as geometry_
+from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.stats import mean_ci95
 
@@ -98,7 +99,7 @@ def analyse(tables: dict, heap_json: Path, outdir: Path) -> dict:
     run = json.loads(heap_json.read_text())
     case = next(c for c in tables["repose"]["cases"] if c["id"] == run["case"])
     sand_type = _sand_type(tables, case["id"])
-    positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
+    positions, radii, type_ids = read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r, is_sand = positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
     result = segregation.analyse_heap(p, r, is_sand, cut_fraction=spec["cut_fraction"])
@@ -187,7 +188,7 @@ def geometry_rows(dumps: list[str], sand_type: int, cut_fraction: float, *,
 def heap_particles(dump, sand_type: int):
     """The heap body's particles of a LIGGGHTS dump: positions ``(N, 3)`` m, radii ``(N,)`` m and
     ``(N,)`` bool, true for particles of type ``sand_type`` (scattered particles left out)."""
-    positions, radii, type_ids = repose.read_dump(dump)
+    positions, radii, type_ids = read_dump(dump)
     in_heap = repose.split_heap(positions, radii)
     return positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
 
