@@ -33,6 +33,7 @@ from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num,
                                   candidate_design, dropped_proposal_line, measured_arrays, observable_values,
                                   point_groups, proposal_failures, proposal_items, select_candidates)
 from post.io import write_json
+from post.plotting import pyplot
 
 __all__ = ["fit_pair_to_data", "main"]
 
@@ -255,9 +256,7 @@ def report(d: dict) -> str:
 
 
 def plot_pair(d, pair, design_a, design_b, sur_a, sur_b, y, u, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     a, b = d["candidates"]
     ga, gb = design_a.grid(121), design_b.grid(121)

@@ -30,6 +30,7 @@ from post import config, repose, segregation, stats
 from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.liggghts import LiggghtsError
+from post.plotting import pyplot
 from post.repose_study import restitution_of, rolling_frictions, run_case
 
 VARIANTS = ("reference", "shortcut")
@@ -366,10 +367,7 @@ def _sweep_trends(tables: dict, runs: pd.DataFrame, ref: pd.DataFrame) -> pd.Dat
 def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
     """Paired difference from the reference in units of the seed-to-seed spread, per setting: per
     value the paired 90 % interval (points), and the pooled trend's shift with its 90 % band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, len(SWEPT), figsize=(11.0, 4.0), constrained_layout=True)
     for ax, setting in zip(axes, SWEPT):
@@ -400,10 +398,7 @@ def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
 
 def plot(table: pd.DataFrame, path: Path) -> None:
     """Paired differences in units of their margin: 90 % intervals against the +-1 band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     tested = table[table["verdict"].isin(["equivalent", "not resolved", "different"])].reset_index(drop=True)
     fig, ax = plt.subplots(figsize=(7.0, 0.45 * len(tested) + 1.5), constrained_layout=True)

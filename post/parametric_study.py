@@ -34,6 +34,7 @@ from scipy import stats as scipy_stats
 from post import config, heap, parametric, repose, segregation, stats
 from post.dumps import read_dump
 from post.io import write_csv, write_json
+from post.plotting import pyplot
 from post.stats import mean_ci95
 
 #: Cs columns of a heap: name -> estimator of ``segregation.analyse_heap``.
@@ -381,21 +382,12 @@ def claims_table(table: pd.DataFrame, heaps: pd.DataFrame, configs: list[dict], 
 # ------------------------------------------------------------------------ figures
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 LABELS = {"Cs": "volume (the paper's definition)", "Cs_plan_view": "plan-view area (what a photograph sees)"}
 
 
 def plot_table3(table: pd.DataFrame, paper: dict, path: Path) -> None:
     """Figure 15 analogue: Cs per Table 3 case, both estimators (mean over seeds, 95 % interval)."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = table[table["study"] == "table3"]
     fig, ax = plt.subplots(figsize=(7, 4.2), constrained_layout=True)
     x = np.arange(len(rows))
@@ -416,7 +408,7 @@ def plot_table3(table: pd.DataFrame, paper: dict, path: Path) -> None:
 def plot_density_friction(table: pd.DataFrame, path: Path) -> None:
     """Figure 16 analogue: Cs against the density ratio, one line per sliding friction, one panel
     per estimator."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = table[table["study"] == "density_friction"]
     fig, axes = plt.subplots(1, len(ESTIMATORS), figsize=(11, 4.2), constrained_layout=True, sharey=True)
     for ax, column in zip(np.atleast_1d(axes), ESTIMATORS):
@@ -435,7 +427,7 @@ def plot_density_friction(table: pd.DataFrame, path: Path) -> None:
 
 def plot_stiffness_check(table: pd.DataFrame, path: Path) -> None:
     """Cs of the check's case against the stiffness scale (log axis)."""
-    plt = _pyplot()
+    plt = pyplot()
     rows = table[table["study"] == "stiffness_check"].sort_values("stiffness_scale")
     fig, ax = plt.subplots(figsize=(5.5, 4), constrained_layout=True)
     if not rows.empty:
@@ -458,7 +450,7 @@ def plot_heaps(configs: list[dict], heaps: pd.DataFrame, cut_fraction: float, pa
     lowest and highest density ratio at its lowest friction."""
     from post import render
 
-    plt = _pyplot()
+    plt = pyplot()
     grid = [c for c in configs if c["study"] == "density_friction"]
     shown = [c for c in configs if c["study"] == "table3"]
     if grid:
@@ -682,7 +674,7 @@ def friction_levels(geometry: pd.DataFrame) -> pd.DataFrame:
 
 def plot_friction_decomposition(table: pd.DataFrame, path: Path) -> None:
     """The friction coefficient of Cs and of its parts per estimator, and of the composition by depth."""
-    plt = _pyplot()
+    plt = pyplot()
     cs_rows = table[table["estimator"] != "heap"]
     heap_rows_ = table[table["quantity"].str.startswith("sand_shell")]
     fig, axes = plt.subplots(1, 2, figsize=(13, 4.4), constrained_layout=True, gridspec_kw={"width_ratios": [2.2, 1]})

@@ -182,6 +182,7 @@ import numpy as np
 
 # re-exported: they lived here, and callers (the tests, post/diagnosis_study.py) still use repose.read_dump
 from post.dumps import DumpError, read_dump
+from post.plotting import pyplot
 
 __all__ = [
     "DumpError",
@@ -815,10 +816,7 @@ def plot_slicing(result: ReposeResult, path) -> Path:
     """
     if result.no_slope:
         raise ValueError(f"no slope to plot: {result.no_slope_reason}")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     s, c, lab = result.slicing, result.cone_fit, result.lab
     mm = 1e3

@@ -27,6 +27,7 @@ from post.dumps import read_dump
 from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
+from post.plotting import pyplot
 
 
 def restitution_of(calibration_csvs: list[str | Path], mapping: str) -> dict[str, float]:
@@ -308,10 +309,7 @@ def size_study(tables: dict, restitution: dict, runs_root: Path) -> pd.DataFrame
 
 def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
     """Angle of repose and heap height against particle count."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (ax, ax_h) = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
     ax.plot(frame["n_inserted"], frame["angle_slicing_deg"], "o", label="circle slicing")
@@ -328,10 +326,7 @@ def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
 
 def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     """Angle of repose per case, both methods, with 95 % intervals."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(6.0, 4.0), constrained_layout=True)
     x = np.arange(len(summary))
@@ -353,10 +348,7 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
 def plot_calibration(result: dict, path: Path) -> None:
     """The calibration's evaluations: every operator's mean angle against rolling friction, the
     calibrated operator's heaps, the target with its uncertainty, and the interval found."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     operator = result["operator"]
     evals = sorted(result["evaluations"], key=lambda e: e["rolling_friction"])

@@ -22,6 +22,7 @@ import pandas as pd
 from post import config, materials, restitution
 from post.io import write_csv
 from post.liggghts import LiggghtsError
+from post.plotting import pyplot
 
 
 def run_sweep(tables: dict, series_id: str, workdir: Path) -> pd.DataFrame:
@@ -172,10 +173,7 @@ def consistency_rows(tables: dict) -> pd.DataFrame:
 
 def plot_alpha_vs_zeta(sweep: pd.DataFrame, path: Path) -> None:
     """Figure 5 analogue: simulated alpha against zeta, with Eq. (1) and the correct e(zeta)^2."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     zeta = np.linspace(0.0, 0.95, 400)
     e = restitution.alpha_from_zeta(zeta)
@@ -205,10 +203,7 @@ def plot_alpha_vs_zeta(sweep: pd.DataFrame, path: Path) -> None:
 
 def plot_rebounds(calibration: pd.DataFrame, path: Path) -> None:
     """Figure 4 analogue: measured mean rebound per material beside each mapping's simulated rebound."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     materials = list(dict.fromkeys(calibration["material"]))
     mappings = list(dict.fromkeys(calibration["mapping"]))

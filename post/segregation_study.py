@@ -27,6 +27,7 @@ from post import config, repose, segregation
 from post import segregation_geometry as geometry_
 from post.dumps import read_dump
 from post.io import write_csv, write_json
+from post.plotting import pyplot
 from post.stats import mean_ci95
 
 #: Estimators written to the summary: method name -> key of ``segregation.analyse_heap``.
@@ -273,10 +274,7 @@ def geometry_report(rows: pd.DataFrame, shells: pd.DataFrame) -> str:
 
 def plot_summary(stats: pd.DataFrame, paper: dict, path: Path) -> None:
     """Sand fractions of circle and ring per method (95 % intervals) beside the paper's values."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     for k, (region, label) in enumerate((("inner", "central circle"), ("outer", "peripheral ring"))):

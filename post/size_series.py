@@ -27,6 +27,7 @@ import pandas as pd
 
 from post import bank, config, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
+from post.plotting import pyplot
 
 __all__ = ["series_jobs", "run_series", "main"]
 
@@ -131,9 +132,7 @@ def fit_table(table: pd.DataFrame, target=None) -> pd.DataFrame:
 def plot_series(table: pd.DataFrame, fits: pd.DataFrame, path: Path, observables=("angle_lab", "angle_slicing")) -> None:
     """Each heap's value against N^(-1/3) (dots), the fitted line down to the limit (0) and the
     extrapolated value with its 95 % band; one panel per setting and observable."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     import numpy as np
     from scipy import stats
 
