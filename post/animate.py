@@ -45,6 +45,7 @@ from typing import Sequence  # noqa: E402
 import numpy as np  # noqa: E402
 import pyvista as pv  # noqa: E402
 
+from post import cli  # noqa: E402
 from post.render import PALETTES  # noqa: E402
 
 __all__ = [
@@ -497,8 +498,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         summary = animate_run(_run_dir_of(args.run_dir), args.out, materials=args.materials, every=args.every,
                               window_size=tuple(args.size), fps=args.fps)
     except ValueError as error:
-        print(f"post.animate: {error}", file=sys.stderr)
-        return 2
+        return cli.refuse(f"post.animate: {error}")
     missing = f"; no funnel mesh at steps {summary['missing_funnel']}" if summary["missing_funnel"] else ""
     print(f"{summary['out']}: {summary['frames']} frames (steps {summary['steps'][0]}-{summary['steps'][-1]}){missing}",
           file=sys.stderr)

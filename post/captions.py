@@ -23,6 +23,8 @@ from pathlib import Path
 import jinja2
 import pandas as pd
 
+from post import cli
+
 MISSING = "n/a"
 
 
@@ -168,8 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             text = render_caption(args.template.read_text(), _parse_tables(args.table))
         except (jinja2.TemplateError, ValueError, KeyError) as err:
-            print(f"{args.template}: {err}", file=sys.stderr)
-            return 1
+            return cli.refuse(f"{args.template}: {err}")
         args.out.write_text(text)
     else:
         # a table with no rows at this scale (a check the scale leaves out) is a page saying so

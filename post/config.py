@@ -12,6 +12,7 @@ import math
 import sys
 from pathlib import Path
 
+from post import cli
 from post.tables import TableError, case_ids, load_table, require_known
 
 __all__ = ["TableError", "load_tables", "measured_rebound", "sweep_zetas", "series_material"]
@@ -225,8 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         load_tables(args.root, args.scale)
     except TableError as err:
-        print(err, file=sys.stderr)
-        return 2
+        # a table error names its file and field on each line already
+        return cli.refuse(str(err))
     print(f"tables OK (scale {args.scale})")
     return 0
 

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from post import config, diagnosis, extensions, measured
+from post import cli, config, diagnosis, extensions, measured
 from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
                                   candidate_design, dropped_proposal_line, measured_arrays, observable_values,
                                   point_groups, proposal_failures, proposal_items, select_candidates)
@@ -314,8 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         d = fit_pair_to_data(Path(args.root), args.scale, Path(args.measured), args.restitution, Path(args.runs),
                              tuple(args.candidates), Path(args.out), args.workers, args.cached_only, args.check)
     except (config.TableError, MissingRuns) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return cli.fail(str(err))
     print(report(d))
     return 0
 

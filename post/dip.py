@@ -58,6 +58,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from post import cli
 from post.segregation import segregation_coefficient  # Eq. (5), defined once
 
 __all__ = [
@@ -737,11 +738,9 @@ def main(argv=None) -> int:
                 raise DipError(f"cannot write overlay {args.overlay!r} "
                                f"(unknown extension or unwritable path)")
     except DipError as exc:
-        print(f"post.dip: error: {path}: {exc}", file=sys.stderr)
-        return 2
+        return cli.fail(f"{path}: {exc}", "post.dip")
     except MemoryError:
-        print(f"post.dip: error: {path}: out of memory", file=sys.stderr)
-        return 2
+        return cli.fail(f"{path}: out of memory", "post.dip")
     if args.json:
         d = {"image": path, **res.to_dict()}
         if args.overlay:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, repose, segregation, stats
+from post import cli, config, repose, segregation, stats
 from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.liggghts import LiggghtsError
@@ -478,8 +478,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(cost, args.cost)
             write_csv(table, args.out)
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

@@ -152,6 +152,7 @@ from typing import Any
 import jsonschema
 import yaml
 
+from post import cli
 from post.tables import _FLOAT_RE, TableError, load_yaml
 
 __all__ = [
@@ -791,8 +792,7 @@ def main(argv: list[str] | None = None) -> int:
     except MeasuredDataError as err:
         lines = str(err).splitlines()
         more = f" (+{len(lines) - 1} more: {'; '.join(lines[1:])})" if len(lines) > 1 else ""
-        print(lines[0] + more, file=sys.stderr)
-        return 1
+        return cli.refuse(lines[0] + more)
     return 0
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats as scipy_stats
 
-from post import config, heap, parametric, repose, segregation, stats
+from post import cli, config, heap, parametric, repose, segregation, stats
 from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.plotting import pyplot
@@ -739,8 +739,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             summarize(tables, args.heaps, Path(args.outdir))
     except (config.TableError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from post import cli
 from post import diagnosis as dg
 from post.stats import clopper_pearson
 from post.tables import load_table
@@ -152,17 +153,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         planted = {k: [float(v) for v in vals.split(",")] for k, vals in (p.split("=", 1) for p in args.planted)}
     except ValueError:
-        print(f"error: --planted {args.planted}: expected CANDIDATE=V1,V2,...", file=sys.stderr)
-        return 2
+        return cli.fail(f"--planted {args.planted}: expected CANDIDATE=V1,V2,...")
     unknown = set(planted) - set(d["evidence"])
     if unknown:
-        print(f"error: {args.diagnosis}: planted {sorted(unknown)} not among its candidates ({', '.join(d['evidence'])})",
-              file=sys.stderr)
-        return 2
+        return cli.fail(f"{args.diagnosis}: planted {sorted(unknown)} not among its candidates ({', '.join(d['evidence'])})")
     if "correlation_matrix" not in next(iter(d["evidence"].values()), {"correlation_matrix": 0}):
-        print(f"error: {args.diagnosis}: no correlation_matrix per candidate (a diagnosis older than the emulator)",
-              file=sys.stderr)
-        return 2
+        return cli.fail(f"{args.diagnosis}: no correlation_matrix per candidate (a diagnosis older than the emulator)")
     table = dg.load_thresholds(args.root / "decks" / "diagnosis.yaml")
     noise_table = load_table(args.root / "decks" / "diagnosis.yaml", "diagnosis")["measurement_noise"]
     rows_m = d["baseline"]["measurements"]

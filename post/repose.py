@@ -166,7 +166,7 @@ It prints the three angles, or with ``--json`` the scalars of
 :meth:`ReposeResult.to_dict` (``angle_slicing_deg``, ``angle_conefit_deg``,
 ``angle_lab_deg``, ``angle_slicing_c2max_deg`` and the geometry).  A heap
 without a slope prints a flagged result (``no_slope: true``, angles null).
-Bad input gives a one-line message on stderr and exit status 1.
+Bad input gives a one-line message on stderr and exit status 2 (post/cli.py).
 """
 
 from __future__ import annotations
@@ -180,6 +180,7 @@ from pathlib import Path
 
 import numpy as np
 
+from post import cli
 # re-exported: they lived here, and callers (the tests, post/diagnosis_study.py) still use repose.read_dump
 from post.dumps import DumpError, read_dump
 from post.plotting import pyplot
@@ -945,7 +946,7 @@ def _report(dump, result: ReposeResult) -> str:
 
 
 def main(argv=None) -> int:
-    """Command-line entry point; returns the exit status (1 on bad input)."""
+    """Command-line entry point; returns the exit status (2 on bad input, post/cli.py)."""
     args = _parser().parse_args(argv)
     try:
         positions, radii, _ = read_dump(args.dump)
@@ -956,8 +957,7 @@ def main(argv=None) -> int:
         message = str(error)
         if not message.startswith(str(args.dump)):
             message = f"{args.dump}: {message}"
-        print(f"post.repose: error: {message}", file=sys.stderr)
-        return 1
+        return cli.fail(message, "post.repose")
     print(json.dumps(result.to_dict()) if args.json else _report(args.dump, result))
     return 0
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, heap, repose
+from post import cli, config, heap, repose
 from post.dumps import read_dump
 from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
@@ -442,8 +442,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(methods, args.methods)
             write_csv(summary, args.out)
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

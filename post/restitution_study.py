@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, materials, restitution
+from post import cli, config, materials, restitution
 from post.io import write_csv
 from post.liggghts import LiggghtsError
 from post.plotting import pyplot
@@ -274,8 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             summarize(tables, args.sweep, args.calibration, Path(args.outdir))
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from post import config, repose, segregation
+from post import cli, config, repose, segregation
 from post import segregation_geometry as geometry_
 from post.dumps import read_dump
 from post.io import write_csv, write_json
@@ -330,8 +330,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(stats, args.stats)
             write_csv(rows, args.out)
     except (config.TableError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

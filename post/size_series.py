@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from post import bank, config, diagnosis_study as ds, finite_size, measured
+from post import bank, cli, config, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
 from post.plotting import pyplot
 
@@ -188,8 +188,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             fits = fit_table(table, args.target)
         except ValueError as err:
-            print(f"error: {args.table}: {err}", file=sys.stderr)
-            return 2
+            return cli.fail(f"{args.table}: {err}")
         write_csv(fits, args.out)
         if args.figure:
             plot_series(table, fits, args.figure)
@@ -201,8 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         run_series(args.root.resolve(), args.scale, args.measured, args.restitution, args.runs, args.out,
                    args.particles, args.seeds, args.workers, args.only)
     except (config.TableError, measured.MeasuredDataError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return cli.fail(str(err))
     return 0
 
 

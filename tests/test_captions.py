@@ -81,7 +81,7 @@ def test_the_command_names_the_template_on_failure(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "post.captions", "caption", "--template", str(template),
                            "--table", f"summary={csv}", "--out", str(tmp_path / "c.rst")],
                           capture_output=True, text=True, cwd=ROOT)
-    assert proc.returncode == 1
+    assert proc.returncode == 2
     assert "bad.rst" in proc.stderr and "missing" in proc.stderr
     assert not (tmp_path / "c.rst").exists()
 

@@ -353,7 +353,7 @@ def test_cli_rejects_a_bad_file_in_one_line(tmp_path):
     doc["measurements"][4]["value"] = 150.0
     path = write(tmp_path, doc)
     out = run_cli(path)
-    assert out.returncode == 1
+    assert out.returncode == 2
     assert out.stdout == ""
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1
@@ -366,7 +366,7 @@ def test_cli_validates_truth_files(tmp_path):
     assert good.returncode == 0, good.stderr
     assert "extension cross_friction = 0.4" in good.stdout and "seed 3" in good.stdout
     bad = run_cli(write(tmp_path, {**TRUTH, "seed": -1}, "bad_truth.yaml"))
-    assert bad.returncode == 1 and "field 'seed'" in bad.stderr
+    assert bad.returncode == 2 and "field 'seed'" in bad.stderr
 
 
 def test_the_measured_heaps_size_is_read_and_a_bad_one_refused(tmp_path):
