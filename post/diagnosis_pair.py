@@ -28,11 +28,12 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from post import config, diagnosis, extensions, measured
+from post import cli, config, diagnosis, extensions, measured
 from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
                                   candidate_design, dropped_proposal_line, measured_arrays, observable_values,
                                   point_groups, proposal_failures, proposal_items, select_candidates)
 from post.io import write_json
+from post.plotting import pyplot
 
 __all__ = ["fit_pair_to_data", "main"]
 
@@ -255,9 +256,7 @@ def report(d: dict) -> str:
 
 
 def plot_pair(d, pair, design_a, design_b, sur_a, sur_b, y, u, path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     a, b = d["candidates"]
     ga, gb = design_a.grid(121), design_b.grid(121)
@@ -315,8 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         d = fit_pair_to_data(Path(args.root), args.scale, Path(args.measured), args.restitution, Path(args.runs),
                              tuple(args.candidates), Path(args.out), args.workers, args.cached_only, args.check)
     except (config.TableError, MissingRuns) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return cli.fail(str(err))
     print(report(d))
     return 0
 

@@ -26,9 +26,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, repose, segregation, stats
+from post import cli, config, repose, segregation, stats
+from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.liggghts import LiggghtsError
+from post.plotting import pyplot
 from post.repose_study import restitution_of, rolling_frictions, run_case
 
 VARIANTS = ("reference", "shortcut")
@@ -117,7 +119,7 @@ def measure(run: dict, case: dict, sand_material: str, cut_fraction: float) -> d
         return out
     out.update(angle_slicing_deg=run["angle_slicing_deg"], angle_conefit_deg=run["angle_conefit_deg"],
                angle_lab_deg=run["angle_lab_deg"], apex_height_mm=1e3 * run["apex_height"])
-    positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
+    positions, radii, type_ids = read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r = positions[in_heap], radii[in_heap]
     types = [m for m in case["composition"] if case["composition"][m] > 0]
@@ -365,10 +367,7 @@ def _sweep_trends(tables: dict, runs: pd.DataFrame, ref: pd.DataFrame) -> pd.Dat
 def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
     """Paired difference from the reference in units of the seed-to-seed spread, per setting: per
     value the paired 90 % interval (points), and the pooled trend's shift with its 90 % band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, len(SWEPT), figsize=(11.0, 4.0), constrained_layout=True)
     for ax, setting in zip(axes, SWEPT):
@@ -399,10 +398,7 @@ def plot_sweeps(table: pd.DataFrame, path: Path) -> None:
 
 def plot(table: pd.DataFrame, path: Path) -> None:
     """Paired differences in units of their margin: 90 % intervals against the +-1 band."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     tested = table[table["verdict"].isin(["equivalent", "not resolved", "different"])].reset_index(drop=True)
     fig, ax = plt.subplots(figsize=(7.0, 0.45 * len(tested) + 1.5), constrained_layout=True)
@@ -482,8 +478,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(cost, args.cost)
             write_csv(table, args.out)
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

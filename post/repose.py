@@ -166,7 +166,7 @@ It prints the three angles, or with ``--json`` the scalars of
 :meth:`ReposeResult.to_dict` (``angle_slicing_deg``, ``angle_conefit_deg``,
 ``angle_lab_deg``, ``angle_slicing_c2max_deg`` and the geometry).  A heap
 without a slope prints a flagged result (``no_slope: true``, angles null).
-Bad input gives a one-line message on stderr and exit status 1.
+Bad input gives a one-line message on stderr and exit status 2 (post/cli.py).
 """
 
 from __future__ import annotations
@@ -179,6 +179,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from post import cli
+# re-exported: they lived here, and callers (the tests, post/diagnosis_study.py) still use repose.read_dump
+from post.dumps import DumpError, read_dump
+from post.plotting import pyplot
 
 __all__ = [
     "DumpError",
@@ -201,67 +206,6 @@ __all__ = [
 ]
 
 CIRCLE_RULES = ("edge", "half_max_c2", "max_c2", "max_frequency")
-
-
-class DumpError(ValueError):
-    """A particle dump that cannot be read or holds no usable heap."""
-
-
-# --------------------------------------------------------------------------- input
-
-
-def read_dump(path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Read a LIGGGHTS particle dump.
-
-    Accepts a legacy VTK file (``.vtk``, e.g. from ``dump custom/vtk``) or a
-    VTK XML PolyData / UnstructuredGrid (``.vtp``, ``.vtu``) whose points are
-    the particle centres, with a point array ``radius`` and optionally
-    ``type``.
-
-    Returns ``positions`` (N, 3) float64 m, ``radii`` (N,) float64 m and
-    ``types`` (N,) int (all 0 when the dump has no ``type`` array).  Raises
-    ``FileNotFoundError`` for a missing file and :class:`DumpError` for
-    anything else that is not a usable dump.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"{path}: no such file")
-    suffix = path.suffix.lower()
-    if suffix not in (".vtk", ".vtp", ".vtu"):
-        raise DumpError(f"{path}: not a VTK dump (expected .vtk, .vtp or .vtu)")
-    with open(path, "rb") as handle:
-        head = handle.read(256)
-    if suffix == ".vtk" and not head.startswith(b"# vtk DataFile"):
-        raise DumpError(f"{path}: not a legacy VTK file (no '# vtk DataFile' header)")
-    if suffix != ".vtk" and b"<VTKFile" not in head:
-        raise DumpError(f"{path}: not a VTK XML file (no <VTKFile> element)")
-
-    import pyvista as pv
-    import vtk
-
-    # VTK reports broken files on stderr itself; keep the CLI to one line.
-    vtk.vtkObject.GlobalWarningDisplayOff()
-    try:
-        mesh = pv.read(str(path))
-    except Exception as error:  # VTK readers raise assorted exception types
-        raise DumpError(f"{path}: unreadable VTK file ({error})") from None
-    finally:
-        vtk.vtkObject.GlobalWarningDisplayOn()
-    if not hasattr(mesh, "points") or mesh.points is None:
-        raise DumpError(f"{path}: no particle positions")
-    positions = np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3)
-    if len(positions) == 0:
-        raise DumpError(f"{path}: no particles")
-    if "radius" not in mesh.point_data:
-        raise DumpError(f"{path}: no point array 'radius' (arrays: {list(mesh.point_data.keys())})")
-    radii = np.asarray(mesh.point_data["radius"], dtype=np.float64).reshape(-1)
-    if "type" in mesh.point_data:
-        types = np.rint(np.asarray(mesh.point_data["type"], dtype=np.float64).reshape(-1)).astype(int)
-    else:
-        types = np.zeros(len(positions), dtype=int)
-    if len(radii) != len(positions):
-        raise DumpError(f"{path}: 'radius' has {len(radii)} values for {len(positions)} points")
-    return positions, radii, types
 
 
 # --------------------------------------------------------------------------- heap
@@ -873,10 +817,7 @@ def plot_slicing(result: ReposeResult, path) -> Path:
     """
     if result.no_slope:
         raise ValueError(f"no slope to plot: {result.no_slope_reason}")
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     s, c, lab = result.slicing, result.cone_fit, result.lab
     mm = 1e3
@@ -1005,7 +946,7 @@ def _report(dump, result: ReposeResult) -> str:
 
 
 def main(argv=None) -> int:
-    """Command-line entry point; returns the exit status (1 on bad input)."""
+    """Command-line entry point; returns the exit status (2 on bad input, post/cli.py)."""
     args = _parser().parse_args(argv)
     try:
         positions, radii, _ = read_dump(args.dump)
@@ -1016,8 +957,7 @@ def main(argv=None) -> int:
         message = str(error)
         if not message.startswith(str(args.dump)):
             message = f"{args.dump}: {message}"
-        print(f"post.repose: error: {message}", file=sys.stderr)
-        return 1
+        return cli.fail(message, "post.repose")
     print(json.dumps(result.to_dict()) if args.json else _report(args.dump, result))
     return 0
 

@@ -22,10 +22,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import config, heap, repose
+from post import cli, config, heap, repose
+from post.dumps import read_dump
 from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
+from post.plotting import pyplot
 
 
 def restitution_of(calibration_csvs: list[str | Path], mapping: str) -> dict[str, float]:
@@ -68,7 +70,7 @@ def run_case(tables: dict, case_id: str, seed: int, restitution: dict, runs_root
                                 particles, seed, ranks=scale["ranks"])
     workdir = run_dir(runs_root, case_id, rolling, particles, seed)
     summary = heap.run_heap(workdir, context, rep["funnel"], rep["heap"]["min_insert_fraction"])
-    positions, radii, _ = repose.read_dump(workdir / "final.vtk")
+    positions, radii, _ = read_dump(workdir / "final.vtk")
     about = {"case": case_id, "seed": seed, "workdir": str(workdir),
              "rolling_friction": ";".join(f"{m}={v:.4g}" for m, v in rolling.items())}
     # A heap without a slope (a layer, a plateau) is flagged, its angles null: never a number in a mean.
@@ -307,10 +309,7 @@ def size_study(tables: dict, restitution: dict, runs_root: Path) -> pd.DataFrame
 
 def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
     """Angle of repose and heap height against particle count."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, (ax, ax_h) = plt.subplots(1, 2, figsize=(10.0, 4.0), constrained_layout=True)
     ax.plot(frame["n_inserted"], frame["angle_slicing_deg"], "o", label="circle slicing")
@@ -327,10 +326,7 @@ def plot_size_study(frame: pd.DataFrame, path: Path) -> None:
 
 def plot_summary(summary: pd.DataFrame, path: Path) -> None:
     """Angle of repose per case, both methods, with 95 % intervals."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(6.0, 4.0), constrained_layout=True)
     x = np.arange(len(summary))
@@ -352,10 +348,7 @@ def plot_summary(summary: pd.DataFrame, path: Path) -> None:
 def plot_calibration(result: dict, path: Path) -> None:
     """The calibration's evaluations: every operator's mean angle against rolling friction, the
     calibrated operator's heaps, the target with its uncertainty, and the interval found."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     operator = result["operator"]
     evals = sorted(result["evaluations"], key=lambda e: e["rolling_friction"])
@@ -449,8 +442,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(methods, args.methods)
             write_csv(summary, args.out)
     except (config.TableError, LiggghtsError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err!s}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

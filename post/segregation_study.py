@@ -23,9 +23,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from post import config, repose, segregation
+from post import cli, config, repose, segregation
 from post import segregation_geometry as geometry_
+from post.dumps import read_dump
 from post.io import write_csv, write_json
+from post.plotting import pyplot
 from post.stats import mean_ci95
 
 #: Estimators written to the summary: method name -> key of ``segregation.analyse_heap``.
@@ -98,7 +100,7 @@ def analyse(tables: dict, heap_json: Path, outdir: Path) -> dict:
     run = json.loads(heap_json.read_text())
     case = next(c for c in tables["repose"]["cases"] if c["id"] == run["case"])
     sand_type = _sand_type(tables, case["id"])
-    positions, radii, type_ids = repose.read_dump(Path(run["workdir"]) / "final.vtk")
+    positions, radii, type_ids = read_dump(Path(run["workdir"]) / "final.vtk")
     in_heap = repose.split_heap(positions, radii)
     p, r, is_sand = positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
     result = segregation.analyse_heap(p, r, is_sand, cut_fraction=spec["cut_fraction"])
@@ -187,7 +189,7 @@ def geometry_rows(dumps: list[str], sand_type: int, cut_fraction: float, *,
 def heap_particles(dump, sand_type: int):
     """The heap body's particles of a LIGGGHTS dump: positions ``(N, 3)`` m, radii ``(N,)`` m and
     ``(N,)`` bool, true for particles of type ``sand_type`` (scattered particles left out)."""
-    positions, radii, type_ids = repose.read_dump(dump)
+    positions, radii, type_ids = read_dump(dump)
     in_heap = repose.split_heap(positions, radii)
     return positions[in_heap], radii[in_heap], type_ids[in_heap] == sand_type
 
@@ -272,10 +274,7 @@ def geometry_report(rows: pd.DataFrame, shells: pd.DataFrame) -> str:
 
 def plot_summary(stats: pd.DataFrame, paper: dict, path: Path) -> None:
     """Sand fractions of circle and ring per method (95 % intervals) beside the paper's values."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     for k, (region, label) in enumerate((("inner", "central circle"), ("outer", "peripheral ring"))):
@@ -331,8 +330,7 @@ def main(argv: list[str] | None = None) -> int:
             write_csv(stats, args.stats)
             write_csv(rows, args.out)
     except (config.TableError, ValueError, KeyError, OSError) as err:
-        print(f"{parser.prog} {args.step}: error: {err}", file=sys.stderr)
-        return 1
+        return cli.fail(str(err), f"{parser.prog} {args.step}")
     return 0
 
 

@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import bank, config, diagnosis_study as ds, finite_size, measured
+from post import bank, cli, config, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
+from post.plotting import pyplot
 
 __all__ = ["series_jobs", "run_series", "fit_table", "SeriesEmulator", "emulator_from_table", "size_power", "main"]
 
@@ -206,9 +207,7 @@ def size_power(emulator: SeriesEmulator, layout: list[int], diagnosis_particles:
 def plot_series(table: pd.DataFrame, fits: pd.DataFrame, path: Path, observables=("angle_lab", "angle_slicing")) -> None:
     """Each heap's value against N^(-1/3) (dots), the fitted line down to the limit (0) and the
     extrapolated value with its 95 % band; one panel per setting and observable."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
     import numpy as np
     from scipy import stats
 
@@ -297,8 +296,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             fits = fit_table(table, args.target)
         except ValueError as err:
-            print(f"error: {args.table}: {err}", file=sys.stderr)
-            return 2
+            return cli.fail(f"{args.table}: {err}")
         write_csv(fits, args.out)
         if args.figure:
             plot_series(table, fits, args.figure)
@@ -310,8 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         run_series(args.root.resolve(), args.scale, args.measured, args.restitution, args.runs, args.out,
                    args.particles, args.seeds, args.workers, args.only)
     except (config.TableError, measured.MeasuredDataError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return cli.fail(str(err))
     return 0
 
 
