@@ -53,10 +53,12 @@ import numpy as np
 import yaml
 from scipy import stats
 
-from post import bank, config, diagnosis, extensions, finite_size, heap, measured, repose, restitution, segregation
+from post import (bank, cli, config, diagnosis, dumps, extensions, finite_size, heap, measured, repose, restitution,
+                  segregation)
 from post import stats as stats_module
 from post.io import write_json
 from post.liggghts import LiggghtsError
+from post.plotting import pyplot
 from post.repose_study import restitution_of
 
 __all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize",
@@ -226,7 +228,7 @@ def prepare(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs
 
 
 def _measure_heap(workdir: Path, payload: dict) -> dict:
-    positions, radii, types = repose.read_dump(workdir / "final.vtk")
+    positions, radii, types = dumps.read_dump(workdir / "final.vtk")
     return measure_heap_state(positions, radii, types, payload, f"{payload['label']} seed {payload['seed']} ({workdir})")
 
 
@@ -1238,9 +1240,7 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
     naming the right cause, the share with the truth in the interval, and the share meeting all
     three test conditions, each with its Clopper-Pearson 95 % band where the table has it; the null's false-alarm share in the title; ``baselines`` (candidate ->
     value) drawn as a vertical line, the magnitude at which nothing is planted."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     planted = summary[summary["candidate"] != "none"]
     names = list(dict.fromkeys(planted["candidate"]))
@@ -1278,9 +1278,7 @@ def plot_design_comparison(runs_by_design: dict, path: Path) -> None:
     """Each planted dataset's 95 % interval of its planted candidate under each design, side by side,
     against the planted value (one panel per candidate; datasets sorted by the planted value); a
     filled marker where the design named the planted cause."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     labels = list(runs_by_design)
     first = runs_by_design[labels[0]]
@@ -1429,9 +1427,7 @@ def report(d: dict) -> str:
 
 def plot_residuals(d: dict, path: Path) -> None:
     """Standardised residuals per measurement: the baseline and the named (or leading) candidate."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = d["baseline"]["measurements"]
     names = [_short(r) for r in rows]
@@ -1456,9 +1452,7 @@ def plot_residuals(d: dict, path: Path) -> None:
 def plot_heldout(d: dict, path: Path) -> None:
     """Held-out predictions: each measurement's standardised residual when its condition was left out
     of the fit, for the baseline and the named (else leading) candidate."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows = d["baseline"]["measurements"]
     names = [_short(r) for r in rows]
@@ -1487,9 +1481,7 @@ def plot_proposals(d: dict, path: Path) -> None:
     """What to measure next: per simulated proposal (setting and observable), how far the two
     compared candidates' predictions lie apart in units of the combined noise, best on top, against
     decks/diagnosis.yaml's min_noise_units; proposals dropped because their runs failed are listed."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     nm = d["next_measurement"] or {}
     rows = nm.get("ranking", [])
@@ -1521,9 +1513,7 @@ def plot_proposals(d: dict, path: Path) -> None:
 
 def plot_candidates(results, per_candidate, base, path: Path) -> None:
     """Each candidate's chi2 profile over its range, its interval and the baseline's chi2."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     n = len(results)
     if n == 0:
@@ -1556,9 +1546,7 @@ def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
     the quadratic surrogate (line, its 95 % band), the measured value (band of its uncertainty) and
     the fitted value with its interval (vertical band). One row per candidate, one column per
     measurement, in the measurement's base unit; a figure without candidates says so."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     rows_m = d["baseline"]["measurements"]
     n_r, n_c = max(1, len(results)), max(1, len(rows_m))
@@ -1670,18 +1658,15 @@ def main(argv: list[str] | None = None) -> int:
             for d in [first, *group[1:]]:
                 path = Path(d) / "power_runs.csv"
                 if not path.exists():
-                    print(f"error: {path}: no such file (run `power` first)", file=sys.stderr)
-                    return 2
+                    return cli.fail(f"{path}: no such file (run `power` first)")
                 frames.append(pd.read_csv(path).assign(set=Path(d).name))
             by_design[label] = pd.concat(frames, ignore_index=True)
         if args.reference not in by_design:
-            print(f"error: --reference {args.reference!r} is none of the designs ({', '.join(by_design)})", file=sys.stderr)
-            return 2
+            return cli.fail(f"--reference {args.reference!r} is none of the designs ({', '.join(by_design)})")
         try:
             table = compare_designs(by_design, args.reference, args.margin)
         except ValueError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
+            return cli.fail(str(err))
         write_csv(table, Path(args.out))
         plot_design_comparison(by_design, Path(args.out).with_suffix(".png"))
         print(table.to_string(index=False))
@@ -1692,8 +1677,7 @@ def main(argv: list[str] | None = None) -> int:
         from post.io import write_csv
         runs_csv = Path(args.out) / "power_runs.csv"
         if not runs_csv.exists():
-            print(f"error: {runs_csv}: no such file (run `power` first)", file=sys.stderr)
-            return 2
+            return cli.fail(f"{runs_csv}: no such file (run `power` first)")
         summary = power_summary(pd.read_csv(runs_csv))
         write_csv(summary, Path(args.out) / "power.csv")
         plot_power(summary, Path(args.out) / "power.png",
@@ -1757,8 +1741,7 @@ def main(argv: list[str] | None = None) -> int:
                          design_heap_seeds=args.design_heap_seeds)
             print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
     except (config.TableError, DegenerateRun, LiggghtsError, MissingRuns) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return cli.fail(str(err))
     return 0
 
 

@@ -275,8 +275,7 @@ def main(argv: list[str] | None = None) -> int:
             thresholds = diagnosis.load_thresholds(args.root / "decks" / "diagnosis.yaml")
             emulator = emulator_from_table(pd.read_csv(args.table), args.observables)
         except (config.TableError, ValueError) as err:
-            print(f"error: {args.table}: {err}", file=sys.stderr)
-            return 2
+            return cli.fail(f"{args.table}: {err}")
         from post.tables import load_table
         noise = np.array([float(load_table(args.root / "decks" / "diagnosis.yaml", "diagnosis")["measurement_noise"][o])
                           for o in args.observables])
