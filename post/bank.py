@@ -8,12 +8,12 @@
 
 An entry (``bank/runs/<kind>/<key[:2]>/<key>.json``, text) holds one finished run's observables and
 its cost, never its dumps. Its key is the SHA-256 of everything that determines the observables:
-the run's deck key (`post.diagnosis_study.Job.key`: the template context, the funnel and the
+the run's deck key (`post.diagnosis_runs.Job.key`: the template context, the funnel and the
 templates' text), the measurement's parameters that turn a dump into observables (the cut fraction
 and the operators' disagreement threshold), the measurement code's version
 (`MEASUREMENT_VERSION`), the LIGGGHTS build (the banner of the ``liggghts`` binary) and the rank
 count (in the deck's context). A run whose key is in the bank is not run again
-(`post.diagnosis_study.execute`); an entry whose recorded parts no longer match (another build,
+(`post.diagnosis_runs.execute`); an entry whose recorded parts no longer match (another build,
 another measurement version) is stale: never used, and listed by ``status``.
 
 The measurement code's version is a number, raised whenever a change alters what the code reads
@@ -166,7 +166,7 @@ def status(bank: Path) -> dict:
 
 def add_from_runs(runs: Path, bank: Path) -> int:
     """Bank every finished run under a run cache (``observables.json`` with its ``bank`` record,
-    written by `post.diagnosis_study.execute`); returns how many entries were written."""
+    written by `post.diagnosis_runs.execute`); returns how many entries were written."""
     n = 0
     for done in sorted(Path(runs).glob("*/*/observables.json")):
         rec = json.loads(done.read_text())
@@ -226,20 +226,21 @@ def main(argv: list[str] | None = None) -> int:
 def job_of(entry: dict, workdir: Path):
     """The job an entry records (its payload), to run again in ``workdir``; raises `StaleEntry`
     when the payload no longer renders the entry's deck key (a template changed)."""
-    from post import diagnosis_study as ds
+    # here, not at the top: post.diagnosis_runs imports this module (a run is looked up in the bank)
+    from post import diagnosis_runs as dr
 
     payload = entry["payload"]
     if entry["kind"] == "heap":
-        key = ds._key("heap", {"context": payload["context"], "funnel": payload["funnel"]}, ("heap.in.j2", "_contact.j2"))
+        key = dr._key("heap", {"context": payload["context"], "funnel": payload["funnel"]}, ("heap.in.j2", "_contact.j2"))
     else:
         from post import restitution
 
         context = restitution.drop_context(payload["bead"], payload["base"], payload["e"], payload["drop"],
                                            payload["contact"])
-        key = ds._key("drop", context, ("drop.in.j2", "_contact.j2"))
+        key = dr._key("drop", context, ("drop.in.j2", "_contact.j2"))
     if key != entry["job_key"]:
         raise StaleEntry(f"{entry['bank_key']}: its deck no longer renders to the banked key (a template changed)")
-    return ds.Job(entry["kind"], key, str(Path(workdir) / entry["kind"] / entry["bank_key"][:16]), payload)
+    return dr.Job(entry["kind"], key, str(Path(workdir) / entry["kind"] / entry["bank_key"][:16]), payload)
 
 
 class StaleEntry(ValueError):
@@ -265,7 +266,7 @@ def choose(bank: Path, count: int, seed: int, kinds, max_particles: int) -> list
 def verify(bank: Path, count: int, seed: int, kinds, max_particles: int, workdir: Path) -> int:
     """Run ``count`` banked runs again (`choose`) with the bank off and require the same observables
     (exactly: the runs are bit-reproducible). Exit code 1 on any difference, 0 otherwise."""
-    from post import diagnosis_study as ds
+    from post import diagnosis_runs as dr
 
     chosen = choose(bank, count, seed, kinds, max_particles)
     if not chosen:
@@ -277,7 +278,7 @@ def verify(bank: Path, count: int, seed: int, kinds, max_particles: int, workdir
     try:
         for path, entry in chosen:
             job = job_of(entry, workdir)
-            obs, _ = ds.execute(job)
+            obs, _ = dr.execute(job)
             diff = {k: (entry["observables"][k], obs.get(k)) for k in entry["observables"]
                     if obs.get(k) != entry["observables"][k]}
             print(f"bank verify: {entry['kind']} {entry.get('label', '')} seed {entry.get('seed')}: "
@@ -294,9 +295,9 @@ def verify(bank: Path, count: int, seed: int, kinds, max_particles: int, workdir
 
 def choose_prefix(bank: Path, count: int, seed: int, min_particles: int) -> list[tuple[Path, dict]]:
     """``count`` heaps with a fingerprint and more than ``min_particles``, drawn by ``seed``: heaps of
-    synthetic (planted) datasets first (seed at or above `post.diagnosis_study.SYNTHETIC_SEED_BASE`),
+    synthetic (planted) datasets first (seed at or above `post.diagnosis_runs.SYNTHETIC_SEED_BASE`),
     then the rest."""
-    from post.diagnosis_study import SYNTHETIC_SEED_BASE
+    from post.diagnosis_runs import SYNTHETIC_SEED_BASE
 
     rng = random.Random(seed)
     pool = [(p, e) for p, e in entries(bank) if e["kind"] == "heap" and e.get("trajectory") and not is_stale(e)
@@ -349,7 +350,7 @@ def save_reference(bank: Path, name: str, run_dir: Path) -> Path:
     reads it) and its observables as a reference state of the measurement code (`check_references`)."""
     import numpy as np
 
-    from post import diagnosis_study as ds
+    from post import diagnosis_runs as dr
     from post.dumps import read_dump
 
     rec = json.loads((Path(run_dir) / "observables.json").read_text())
@@ -360,7 +361,7 @@ def save_reference(bank: Path, name: str, run_dir: Path) -> Path:
     np.savez_compressed(out / f"{name}.npz", positions=positions, radii=radii, types=types)
     payload = {**{k: entry["payload"][k] for k in ("composition", "sand", "cut_fraction", "disagreement_deg", "label", "seed")},
                "context": {"types": entry["payload"]["context"]["types"]}}
-    observables = ds.measure_heap_state(positions, radii, types, entry["payload"], name)
+    observables = dr.measure_heap_state(positions, radii, types, entry["payload"], name)
     (out / f"{name}.json").write_text(json.dumps({"bank_key": entry["bank_key"], "measurement_version": MEASUREMENT_VERSION,
                                                   "payload": payload, "observables": observables}, indent=1) + "\n")
     return out / f"{name}.npz"
@@ -372,7 +373,7 @@ def check_references(bank: Path) -> list[str]:
     read). A reference of another measurement version is skipped (its entries are stale anyway)."""
     import numpy as np
 
-    from post import diagnosis_study as ds
+    from post import diagnosis_runs as dr
 
     problems = []
     for meta in sorted(reference_dir(bank).glob("*.json")):
@@ -380,7 +381,7 @@ def check_references(bank: Path) -> list[str]:
         if ref["measurement_version"] != MEASUREMENT_VERSION:
             continue
         state = np.load(meta.with_suffix(".npz"))
-        now = ds.measure_heap_state(state["positions"], state["radii"], state["types"], ref["payload"], meta.stem)
+        now = dr.measure_heap_state(state["positions"], state["radii"], state["types"], ref["payload"], meta.stem)
         for k, v in ref["observables"].items():
             if now.get(k) is None or abs(now[k] - v) > 1e-12 * max(1.0, abs(v)):
                 problems.append(f"{meta.stem}: {k} {v!r} banked, {now.get(k)!r} now")

@@ -29,9 +29,10 @@ import numpy as np
 from scipy import stats
 
 from post import cli, config, diagnosis, extensions, measured
-from post.diagnosis_study import (Campaign, MissingRuns, _diagnosis_table, _num, _samples, _setup,
-                                  candidate_design, dropped_proposal_line, measured_arrays, observable_values,
-                                  point_groups, proposal_failures, proposal_items, select_candidates)
+from post.diagnosis_report import dropped_proposal_line
+from post.diagnosis_runs import Campaign, MissingRuns, _samples, observable_values
+from post.diagnosis_study import (_diagnosis_table, _num, _setup, candidate_design, measured_arrays, point_groups,
+                                  proposal_failures, proposal_items, select_candidates)
 from post.io import write_json
 from post.plotting import pyplot
 

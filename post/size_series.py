@@ -8,7 +8,7 @@ simulated with the baseline model at each count of the scale's ``diagnosis.size_
 ``--particles``) and the diagnosis's seeds (`post.diagnosis_study.series_seeds`: the baseline's at its
 own size, ``diagnosis.size_series_seeds`` above it; ``--seeds N``: 0 .. N-1 at every count), through the diagnosis's run cache (``--runs``:
 a run done for the diagnosis or its size check is the same run here, and the reverse). A heap
-larger than the funnel holds gets the extended funnel (`post.diagnosis_study.funnel_for`).
+larger than the funnel holds gets the extended funnel (`post.diagnosis_runs.funnel_for`).
 
 The table (one row a heap: setting, particles, seed, every observable in base units, its cost) is
 rewritten after every finished heap, so a long series shows its progress and a killed one keeps
@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from post import bank, cli, config, diagnosis_study as ds, finite_size, measured
+from post import bank, cli, config, diagnosis_runs as dr, diagnosis_study as ds, finite_size, measured
 from post.io import write_csv
 from post.plotting import pyplot
 
@@ -35,24 +35,24 @@ __all__ = ["series_jobs", "run_series", "fit_table", "SeriesEmulator", "emulator
 
 
 def series_jobs(tables: dict, restitution_e: dict, settings: list, particles: list[int], seeds: dict[int, list[int]],
-                runs: Path) -> list[tuple[dict, ds.Job]]:
+                runs: Path) -> list[tuple[dict, dr.Job]]:
     """(row stub, job) per heap: setting by setting in order (the pure sand heap first), each at every
     count and its seeds (``seeds``: count -> seeds), the largest counts first (the longest runs start
     first, so two workers finish together)."""
     out = []
     for s in settings:
         for n in sorted(particles, reverse=True):
-            at = ds._at_particles(tables, n)
+            at = dr._at_particles(tables, n)
             for k in seeds[n]:
                 out.append(({"setting": s.label, "rubber_fraction": s.rubber_fraction, "particles": n, "seed": k},
-                            ds.prepare(at, restitution_e, s, k, runs)))
+                            dr.prepare(at, restitution_e, s, k, runs)))
     return out
 
 
-def _cost(job: ds.Job) -> dict:
+def _cost(job: dr.Job) -> dict:
     """The heap's cost: from its run directory, else from its bank entry (a banked heap ran elsewhere)."""
     if (Path(job.workdir) / "heap.json").exists():
-        return ds._heap_cost(Path(job.workdir))
+        return dr._heap_cost(Path(job.workdir))
     root = bank.enabled(None)
     path = bank.entry_path(root, job.kind, bank.bank_key(job)) if root else None
     return json.loads(path.read_text()).get("cost", {}) if path and path.exists() else {}
@@ -78,7 +78,7 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
     jobs = series_jobs(tables, e, settings, particles, seeds, runs)
     rows: list[dict] = []
 
-    def record(stub: dict, job: ds.Job, obs: dict) -> None:
+    def record(stub: dict, job: dr.Job, obs: dict) -> None:
         rows.append({**stub, "key": job.key, **obs, **_cost(job)})
         table = pd.DataFrame(rows).sort_values(["rubber_fraction", "particles", "seed"])
         write_csv(table, out)
@@ -87,19 +87,19 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
 
     todo = []
     for stub, job in jobs:
-        if ds.is_cached(job):
-            record(stub, job, ds.execute(job)[0])
+        if dr.is_cached(job):
+            record(stub, job, dr.execute(job)[0])
         elif only is None or stub["particles"] in only:
             todo.append((stub, job))
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-            futures = {pool.submit(ds.execute, job): (stub, job) for stub, job in todo}
+            futures = {pool.submit(dr.execute, job): (stub, job) for stub, job in todo}
             for f in as_completed(futures):
                 stub, job = futures[f]
                 record(stub, job, f.result()[0])
     else:
         for stub, job in todo:
-            record(stub, job, ds.execute(job)[0])
+            record(stub, job, dr.execute(job)[0])
     return pd.DataFrame(rows).sort_values(["rubber_fraction", "particles", "seed"])
 
 
