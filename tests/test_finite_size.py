@@ -124,8 +124,8 @@ def test_an_extrapolation_beyond_the_allowed_spans_separates_nothing():
 def test_the_size_power_finds_a_planted_size_and_not_a_null():
     """The paper's sand series (docs/data/size_series_sand_default.csv: its lines and seed
     covariance) as emulator, drawn at the truth of tests/truths/sand-heap-12000.yaml (twice the
-    diagnosis's heap; measured at 2000 datasets by ``python -m post.size_series power``: named 0.929,
-    CP 95 % 0.917-0.940, docs/diagnosis-rule.md), names finite heap size in most datasets, at the
+    diagnosis's heap; measured at 2000 datasets by ``python -m post.size_series power``: named 0.928,
+    CP 95 % 0.916-0.939, docs/diagnosis-rule.md), names finite heap size in most datasets, at the
     diagnosis's own size almost never, and with the size unstated (the limit, beyond the series)
     never: then it is 'not separated'."""
     import pandas as pd

@@ -6,7 +6,7 @@ larger heap. Its synthetic file states the heaps' size (``heap_particles``), as 
 would state its heaps' grain count; the diagnosis, at 6000 particles, must find that its heap is
 too small (the size series: 6000 x 3, 12,000 and 24,000, `post.finite_size`). The magnitude is
 the measured power table's (``python -m post.size_series power``, docs/diagnosis-rule.md: named in
-0.929 of 2000 emulated datasets, CP 95 % 0.917-0.940; at the diagnosis's own size 0.000). The
+0.928 of 2000 emulated datasets, CP 95 % 0.916-0.939; at the diagnosis's own size 0.000). The
 null, ``sand-heap-6000.yaml``, must name nothing; the planted file without its size (the
 large-heap limit, beyond the series) must say that heap size is not separated.
 
