@@ -25,9 +25,10 @@ OUT = "results" if SCALE == "default" else f"results/{SCALE}"
 BASEDIR = workflow.basedir
 PYTHON = sys.executable
 CAPTIONS = f"{BASEDIR}/rules/captions"
-# a study step's first arguments (a shell string's {STUDY_ARGS}): it reads the tables the parse step
-# validated, at the same scale
-STUDY_ARGS = f"--root {BASEDIR} --scale {SCALE}"
+# a study step's first arguments, joined into a shell string at parse time ("..." + STUDY_ARGS + "..."),
+# so the rule's code (what Snakemake's code trigger hashes) is the text it was before: {BASEDIR} and
+# {SCALE} are filled by Snakemake when the job runs. It reads the tables the parse step validated.
+STUDY_ARGS = "--root {BASEDIR} --scale {SCALE}"
 
 
 def study_params(*keys):

@@ -84,7 +84,7 @@ rule equivalence_heap:
     benchmark:
         f"{OUT}/benchmarks/equivalence/{{variant}}/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.equivalence_study heap {STUDY_ARGS} --variant {wildcards.variant}"
+        "{PYTHON} -m post.equivalence_study heap " + STUDY_ARGS + " --variant {wildcards.variant}"
         " --case {wildcards.case} --seed {wildcards.seed} --restitution {input.restitution}"
         " --runs {EQUIVALENCE_RUNS}/{wildcards.variant} --out {output} > {log} 2>&1"
 
@@ -106,7 +106,7 @@ rule equivalence_summary:
     log:
         f"{OUT}/logs/equivalence/summary.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize " + STUDY_ARGS + " --heaps {input}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         + then_caption("heap_shortcuts.rst", tests="{output.table}")
 
@@ -128,7 +128,7 @@ rule equivalence_bisect:
     log:
         f"{OUT}/logs/equivalence/bisect.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize " + STUDY_ARGS + " --heaps {input}"
         " --variants {BISECT_VARIANTS} --cases {SWEEP_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         + then_caption("heap_shortcuts.rst", tests="{output.table}")
@@ -150,7 +150,7 @@ rule equivalence_sweeps:
     log:
         f"{OUT}/logs/equivalence/sweeps.log",
     shell:
-        "{PYTHON} -m post.equivalence_study sweeps {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study sweeps " + STUDY_ARGS + " --heaps {input}"
         " --out {output.table} --limits {output.limits} --figure {output.figure} > {log} 2>&1"
         + then_caption("sweeps.rst", limits="{output.limits}")
 
@@ -174,7 +174,7 @@ rule equivalence_pair_rules:
     log:
         f"{OUT}/logs/equivalence/pair_rules.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize " + STUDY_ARGS + " --heaps {input}"
         " --variants {PAIR_RULE_VARIANTS} --cases {PAIR_RULE_CASE}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         + then_caption("pair_rules.rst", tests="{output.table}")
@@ -189,8 +189,8 @@ rule equivalence_pair_rules_power:
     log:
         f"{OUT}/logs/equivalence/pair_rules_power.log",
     shell:
-        "{PYTHON} -m post.equivalence_study power {STUDY_ARGS}"
-        " --pilot pair_rules={input.pair_rules} --out {output} > {log} 2>&1"
+        "{PYTHON} -m post.equivalence_study power " + STUDY_ARGS
+        + " --pilot pair_rules={input.pair_rules} --out {output} > {log} 2>&1"
 
 
 rule equivalence_power:
@@ -203,8 +203,8 @@ rule equivalence_power:
     log:
         f"{OUT}/logs/equivalence/power.log",
     shell:
-        "{PYTHON} -m post.equivalence_study power {STUDY_ARGS}"
-        " --pilot bisect={input.bisect} shortcut={input.shortcut} --out {output} > {log} 2>&1"
+        "{PYTHON} -m post.equivalence_study power " + STUDY_ARGS
+        + " --pilot bisect={input.bisect} shortcut={input.shortcut} --out {output} > {log} 2>&1"
 
 
 rule equivalence_powered:
@@ -224,7 +224,7 @@ rule equivalence_powered:
     log:
         f"{OUT}/logs/equivalence/powered.log",
     shell:
-        "{PYTHON} -m post.equivalence_study summarize {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.equivalence_study summarize " + STUDY_ARGS + " --heaps {input}"
         " --variants {POWERED_VARIANT} --cases {POWERED_CASES}"
         " --out {output.table} --cost {output.cost} --figure {output.figure} > {log} 2>&1"
         + then_caption("heap_shortcuts.rst", tests="{output.table}")

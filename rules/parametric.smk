@@ -64,7 +64,7 @@ rule parametric_heap:
     benchmark:
         f"{OUT}/benchmarks/parametric/{{key}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.parametric_study heap {STUDY_ARGS} --key {wildcards.key}"
+        "{PYTHON} -m post.parametric_study heap " + STUDY_ARGS + " --key {wildcards.key}"
         " --seed {wildcards.seed} --runs {PARAMETRIC_RUNS} --out {output} > {log} 2>&1"
 
 
@@ -82,7 +82,7 @@ rule parametric_summary:
     log:
         f"{OUT}/logs/parametric/summary.log",
     shell:
-        "{PYTHON} -m post.parametric_study summarize {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.parametric_study summarize " + STUDY_ARGS + " --heaps {input}"
         " --outdir {OUT}/parametric > {log} 2>&1"
         + PARAMETRIC_CAPTIONS
 
@@ -103,7 +103,7 @@ rule parametric_friction_geometry:
     log:
         f"{OUT}/logs/parametric/friction_geometry.log",
     shell:
-        "{PYTHON} -m post.parametric_study friction_geometry {STUDY_ARGS} --heaps {input}"
+        "{PYTHON} -m post.parametric_study friction_geometry " + STUDY_ARGS + " --heaps {input}"
         " --out {output.table} --geometry {output.geometry} --levels {output.levels} --figure {output.figure}"
         " > {log} 2>&1"
         + then_caption("parametric_friction_geometry.rst", friction_geometry="{output.table}")

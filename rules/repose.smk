@@ -64,7 +64,7 @@ rule repose_calibrate:
     benchmark:
         f"{OUT}/benchmarks/repose/calibration/{{case}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study calibrate {STUDY_ARGS} --case {wildcards.case} --jobs {threads}"
+        "{PYTHON} -m post.repose_study calibrate " + STUDY_ARGS + " --case {wildcards.case} --jobs {threads}"
         " --restitution {input.restitution} --runs {REPOSE_RUNS} --out {output.result} --figure {output.figure} > {log} 2>&1"
 
 
@@ -91,7 +91,7 @@ rule repose_heap:
     benchmark:
         f"{OUT}/benchmarks/repose/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.repose_study heap {STUDY_ARGS} --case {wildcards.case} --seed {wildcards.seed}"
+        "{PYTHON} -m post.repose_study heap " + STUDY_ARGS + " --case {wildcards.case} --seed {wildcards.seed}"
         " --restitution {input.restitution} --calibration {input.calibration} --runs {REPOSE_RUNS}"
         " --out {output} > {log} 2>&1"
 
@@ -113,7 +113,7 @@ rule repose_summary:
     log:
         f"{OUT}/logs/repose/summary.log",
     shell:
-        "{PYTHON} -m post.repose_study summarize {STUDY_ARGS} --heaps {input.heaps}"
+        "{PYTHON} -m post.repose_study summarize " + STUDY_ARGS + " --heaps {input.heaps}"
         " --calibration {input.calibration} --out {output.summary} --methods {output.methods} --figure {output.figure} > {log} 2>&1"
         + then_caption("repose_angles.rst", summary="{output.summary}")
 
@@ -142,6 +142,6 @@ rule repose_size_study:
     benchmark:
         f"{OUT}/benchmarks/repose/size_study.tsv"
     shell:
-        "{PYTHON} -m post.repose_study size {STUDY_ARGS} --restitution {input.restitution}"
+        "{PYTHON} -m post.repose_study size " + STUDY_ARGS + " --restitution {input.restitution}"
         " --runs {SIZE_STUDY_RUNS} --out {output.table} --figure {output.figure} > {log} 2>&1"
         + then_caption("angle_vs_particles.rst", size="{output.table}")

@@ -53,7 +53,7 @@ rule restitution_sweep:
     benchmark:
         f"{OUT}/benchmarks/restitution/sweep/{{series}}.tsv"
     shell:
-        "{PYTHON} -m post.restitution_study sweep {STUDY_ARGS} --series {wildcards.series}"
+        "{PYTHON} -m post.restitution_study sweep " + STUDY_ARGS + " --series {wildcards.series}"
         " --out {output} --workdir {params.workdir} > {log} 2>&1"
 
 
@@ -79,7 +79,7 @@ rule restitution_calibrate:
     benchmark:
         f"{OUT}/benchmarks/restitution/calibration/{{case}}-{{mapping}}.tsv"
     shell:
-        "{PYTHON} -m post.restitution_study calibrate {STUDY_ARGS} --case {wildcards.case}"
+        "{PYTHON} -m post.restitution_study calibrate " + STUDY_ARGS + " --case {wildcards.case}"
         " --mapping {wildcards.mapping} --out {output.row} --history {output.history}"
         " --workdir {params.workdir} > {log} 2>&1"
 
@@ -103,7 +103,7 @@ rule restitution_summary:
     log:
         f"{OUT}/logs/restitution/summary.log",
     shell:
-        "{PYTHON} -m post.restitution_study summarize {STUDY_ARGS} --sweep {input.sweep}"
+        "{PYTHON} -m post.restitution_study summarize " + STUDY_ARGS + " --sweep {input.sweep}"
         " --calibration {input.calibration} --outdir {params.outdir} > {log} 2>&1"
         + then_captions(
             caption_command("alpha_vs_zeta.rst", "{output.caption5}", sweep="{output.sweep}"),
@@ -128,5 +128,5 @@ rule restitution_wall_reading:
     benchmark:
         f"{OUT}/benchmarks/restitution/wall_reading.tsv"
     shell:
-        "{PYTHON} -m post.restitution_study wall-reading {STUDY_ARGS}"
-        " --out {output} --workdir {params.workdir} > {log} 2>&1"
+        "{PYTHON} -m post.restitution_study wall-reading " + STUDY_ARGS
+        + " --out {output} --workdir {params.workdir} > {log} 2>&1"

@@ -28,7 +28,7 @@ rule segregation_analyse:
     benchmark:
         f"{OUT}/benchmarks/segregation/{{case}}/seed{{seed}}.tsv"
     shell:
-        "{PYTHON} -m post.segregation_study analyse {STUDY_ARGS} --heap {input.heap}"
+        "{PYTHON} -m post.segregation_study analyse " + STUDY_ARGS + " --heap {input.heap}"
         " --outdir {output.images} --out {output.analysis} > {log} 2>&1"
 
 
@@ -46,7 +46,7 @@ rule segregation_summary:
     log:
         f"{OUT}/logs/segregation/summary.log",
     shell:
-        "{PYTHON} -m post.segregation_study summarize {STUDY_ARGS} --analyses {input}"
+        "{PYTHON} -m post.segregation_study summarize " + STUDY_ARGS + " --analyses {input}"
         " --out {output.rows} --stats {output.stats} --figure {output.figure} > {log} 2>&1"
         + then_caption("segregation_fractions.rst", stats="{output.stats}",
                        paper=f"{BASEDIR}/decks/measured/segregation.yaml")
