@@ -50,7 +50,7 @@ from post.diagnosis_runs import (  # noqa: F401
     observable_values, observables_of, prepare, setting_of)
 from post.io import write_json
 from post.liggghts import LiggghtsError
-from post.repose_study import restitution_of
+from post.restitution import restitution_of
 
 __all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize",
            "diagnose", "main"]

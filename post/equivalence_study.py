@@ -31,7 +31,8 @@ from post.dumps import read_dump
 from post.io import write_csv, write_json
 from post.liggghts import LiggghtsError
 from post.plotting import pyplot
-from post.repose_study import restitution_of, rolling_frictions, run_case
+from post.repose_study import rolling_frictions, run_case
+from post.restitution import restitution_of
 
 VARIANTS = ("reference", "shortcut")
 #: observable -> (margin key, applies to mixtures only)

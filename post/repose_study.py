@@ -22,21 +22,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from post.restitution import restitution_of  # re-exported: the studies' import of it
 from post import cli, config, heap, repose
 from post.dumps import read_dump
 from post.stats import mean_ci95
 from post.liggghts import LiggghtsError
 from post.io import write_csv, write_json
 from post.plotting import pyplot
-
-
-def restitution_of(calibration_csvs: list[str | Path], mapping: str) -> dict[str, float]:
-    """Material -> input restitution under ``mapping`` from the restitution study's rows."""
-    table = pd.concat([pd.read_csv(p) for p in calibration_csvs], ignore_index=True)
-    rows = table[table["mapping"] == mapping]
-    if rows.empty:
-        raise ValueError(f"{', '.join(map(str, calibration_csvs))}: no rows for restitution mapping {mapping!r}")
-    return dict(zip(rows["material"], rows["e_input"]))
 
 
 def rolling_frictions(tables: dict, case: dict, calibrated: dict[str, float]) -> dict[str, float]:

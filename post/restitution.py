@@ -24,6 +24,7 @@ from scipy.optimize import brentq
 from post import liggghts, materials
 
 __all__ = [
+    "restitution_of",
     "alpha_from_zeta",
     "zeta_from_alpha",
     "alpha_from_heights",
@@ -246,3 +247,16 @@ def damping_consistency(stated: Mapping[str, float], measured_alpha: Mapping[str
         rows.append({"material": m, "stated_zeta": z, "zeta_paper_reading": derived[m],
                      "tolerance": tol, "consistent": ok, "message": msg})
     return rows
+
+
+def restitution_of(calibration_csvs: list[str | Path], mapping: str) -> dict[str, float]:
+    """Material -> input restitution e (1) under ``mapping`` ("paper" or "calibrated") from the
+    restitution study's calibration rows (CSVs with ``material``, ``mapping``, ``e_input``): what
+    every heap deck takes for its particles."""
+    import pandas as pd
+
+    table = pd.concat([pd.read_csv(p) for p in calibration_csvs], ignore_index=True)
+    rows = table[table["mapping"] == mapping]
+    if rows.empty:
+        raise ValueError(f"{', '.join(map(str, calibration_csvs))}: no rows for restitution mapping {mapping!r}")
+    return dict(zip(rows["material"], rows["e_input"]))
