@@ -337,11 +337,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
             if s.kind != "heap":
                 continue
             a, b = observable_values(base_samples, s, m.observable), observable_values(large, s, m.observable)
-            diff = float(b.mean() - a.mean())
-            se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+            diff, se, significant = finite_size.shift_between(a, b)
             rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
                          "simulated": float(a.mean()), "simulated_large": float(b.mean()), "shift": diff,
-                         "shift_se": se, "shift_significant": bool(abs(diff) > 2.0 * se),
+                         "shift_se": se, "shift_significant": significant,
                          "z": float(base.z[i]), "z_large": float(base_large.z[i])})
         size_check = {"particles": dscale["particles"], "particles_large": n_large, "measurements": rows,
                       "chi2_large": base_large.chi2, "p_value_large": base_large.p_value,

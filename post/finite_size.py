@@ -29,7 +29,7 @@ import numpy as np
 from scipy import stats
 
 __all__ = ["Extrapolation", "extrapolate", "size_variable", "SizeVerdict", "size_verdict", "SizeCorrection",
-           "size_correction"]
+           "size_correction", "shift_between"]
 
 
 def size_variable(particles) -> np.ndarray:
@@ -216,3 +216,16 @@ def size_correction(y: np.ndarray, u: np.ndarray, simulated: np.ndarray, series:
     fit_y, fit_u = (y_c, u_c) if verdict.supported else (y.copy(), u.copy())
     return SizeCorrection(y=fit_y, u=fit_u, rows=rows, verdict=verdict, applied=verdict.supported,
                           y_moved=y_c, u_moved=u_c)
+
+
+def shift_between(small: np.ndarray, large: np.ndarray) -> tuple[float, float, bool]:
+    """The mean change of an observable from heaps of one size to heaps of another (the size check:
+    two sizes, no extrapolation). ``small``, ``large``: (n,) and (m,) one value per heap, n, m >= 2.
+    Returns (shift, se, significant): large mean - small mean, its standard error
+    sqrt(s_a^2 / n + s_b^2 / m), and whether it exceeds two standard errors."""
+    a, b = np.asarray(small, dtype=float), np.asarray(large, dtype=float)
+    if len(a) < 2 or len(b) < 2:
+        raise ValueError(f"a shift between sizes needs two or more heaps at each (got {len(a)} and {len(b)})")
+    shift = float(b.mean() - a.mean())
+    se = math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    return shift, se, bool(abs(shift) > 2.0 * se)

@@ -148,3 +148,14 @@ def test_the_size_power_finds_a_planted_size_and_not_a_null():
     assert planted["named"] >= 0.8
     assert null["named"] <= 0.02
     assert unstated["named"] == 0.0 and unstated["not_separated"] >= 0.8
+
+
+def test_the_size_checks_shift_is_welchs_and_refuses_a_single_heap():
+    small, large = np.array([24.0, 25.0, 26.0]), np.array([28.0, 28.5, 29.0])
+    shift, se, significant = fs.shift_between(small, large)
+    assert shift == pytest.approx(3.5)
+    assert se == pytest.approx(math.sqrt(1.0 / 3 + 0.25 / 3))
+    assert significant
+    assert not fs.shift_between(small, small + 0.1)[2]
+    with pytest.raises(ValueError, match="two or more heaps"):
+        fs.shift_between(small, large[:1])
