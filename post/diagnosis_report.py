@@ -212,11 +212,18 @@ def plot_proposals(d: dict, path: Path) -> None:
 
 
 def plot_candidates(results, per_candidate, base, path: Path) -> None:
-    """Each candidate's chi2 profile over its range, its interval and the baseline's chi2."""
+    """Each candidate's chi2 profile over its range, its interval and the baseline's chi2; a figure
+    without candidates (the baseline alone) says so."""
     plt = pyplot()
 
     n = len(results)
     if n == 0:
+        fig, ax = plt.subplots(figsize=(5.0, 2.0))
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"no candidate tried: the baseline alone (chi2 {base.chi2:.1f})", ha="center",
+                va="center", fontsize=9)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
         return
     cols = min(4, n)
     rows = int(math.ceil(n / cols))

@@ -535,8 +535,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     outdir.mkdir(parents=True, exist_ok=True)
     if figures:
         plot_residuals(out, outdir / "residuals.png")
-        if results:
-            plot_candidates(results, per_candidate, base, outdir / "candidates.png")
+        plot_candidates(results, per_candidate, base, outdir / "candidates.png")   # with none tried, it says so
         plot_surrogates(results, per_candidate, out, outdir / "surrogates.png")
         plot_heldout(out, outdir / "heldout.png")
         plot_proposals(out, outdir / "proposals.png")
