@@ -107,6 +107,16 @@ def thermo_rows(text: str, until_step: int) -> list[str]:
     return rows
 
 
+def _environment(ranks: int) -> dict[str, str]:
+    """The environment a LIGGGHTS run of ``ranks`` MPI ranks gets."""
+    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
+    if ranks <= 1:
+        # one process, no launcher: a plain singleton. Inside a SLURM step Open MPI would otherwise
+        # see the step's variables and demand PMI wiring that a single process does not need
+        env = {k: v for k, v in env.items() if not k.startswith(("SLURM_", "PMIX_", "PMI_"))}
+    return env
+
+
 def run_until_step(deck: str | Path, until_step: int, ranks: int = 1) -> list[str]:
     """Run ``deck`` in its directory only until its screen prints a thermo row at or past
     ``until_step``, then stop it; returns `thermo_rows` up to there (the screen in screen.txt).
@@ -114,9 +124,7 @@ def run_until_step(deck: str | Path, until_step: int, ranks: int = 1) -> list[st
     deck = Path(deck).resolve()
     workdir = deck.parent
     screen, log = workdir / "screen.txt", workdir / "log.txt"
-    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
-    if ranks <= 1:
-        env = {k: v for k, v in env.items() if not k.startswith(("SLURM_", "PMIX_", "PMI_"))}
+    env = _environment(ranks)
     reached = False
     with open(screen, "w") as out:
         proc = subprocess.Popen(_command(deck, log, ranks), cwd=workdir, stdout=subprocess.PIPE,
@@ -205,11 +213,7 @@ def run_liggghts(
     deck = Path(deck).resolve()
     workdir = deck.parent
     screen, log = workdir / "screen.txt", workdir / "log.txt"
-    env = dict(os.environ, OMPI_MCA_rmaps_base_oversubscribe="1")
-    if ranks <= 1:
-        # one process, no launcher: a plain singleton. Inside a SLURM step Open MPI would otherwise
-        # see the step's variables and demand PMI wiring that a single process does not need
-        env = {k: v for k, v in env.items() if not k.startswith(("SLURM_", "PMIX_", "PMI_"))}
+    env = _environment(ranks)
     start = last_report = time.monotonic()
     last_line = ""
     with open(screen, "w") as out:
