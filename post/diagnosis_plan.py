@@ -29,7 +29,8 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     The stages are `diagnose`'s: the baseline with its proposals, the size series' heaps (or the
     size check's), and each candidate's design (`point_groups`). ``restitution_e``: material -> calibrated e."""
     # the stages are the diagnosis's own: its helpers, imported here (post.diagnosis_study imports this module)
-    from post.diagnosis_study import _diagnosis_table, _proposal_settings, point_groups, select_candidates, series_seeds
+    from post.diagnosis_study import (_diagnosis_table, _proposal_settings, heap_size_is_simulated, point_groups,
+                                      select_candidates, series_seeds)
 
     data = measured.load_measured(measured_path, root)
     tables = config.load_tables(root, scale)
@@ -43,7 +44,9 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     proposals = _proposal_settings(tables, table, set(settings))
     stages = [("baseline", tables, [(settings + proposals, seeds)])]
     heaps = [s for s in settings if s.kind == "heap"]
-    if dscale.get("size_series") and heaps:   # as diagnose: the series replaces the size check
+    if heap_size_is_simulated(dscale, data.heap_particles):
+        pass   # as diagnose: heap size moves nothing, neither series nor check is run
+    elif dscale.get("size_series") and heaps:   # as diagnose: the series replaces the size check
         for n in sorted(set(dscale["size_series"]) - {dscale["particles"]}):
             stages.append(("size series", _at_particles(tables, n), [(heaps, series_seeds(dscale, n))]))
     elif dscale.get("size_check_particles") and heaps:

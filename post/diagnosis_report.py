@@ -17,7 +17,7 @@ import numpy as np
 from post import measured
 from post.plotting import pyplot
 
-__all__ = ["report", "dropped_proposal_line", "plot_residuals", "plot_candidates", "plot_surrogates", "plot_heldout",
+__all__ = ["report", "dropped_proposal_line", "evidence_record", "plot_residuals", "plot_candidates", "plot_surrogates", "plot_heldout",
            "plot_proposals"]
 
 
@@ -36,6 +36,49 @@ def dropped_proposal_line(f: dict) -> str:
     at = ", ".join(f"{v:.4g}" for v in f["values"])
     return (f"Proposal dropped for {f['candidate']}: {f['setting']} failed in {f['runs_failed']} of "
             f"{f['runs']} design runs (at {at}): {f['reason']}.")
+
+
+
+def _finite(x):
+    return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
+def evidence_record(r, verdict, candidate: dict, design_note: str, chi2_fitted: float, moves: list[int]) -> dict:
+    """One candidate's entry of diagnosis.json ``evidence``. ``r``: its `post.diagnosis.assess_candidate`
+    result; ``verdict``: its `name_cause` verdict; ``candidate``: its ``design``, ``surrogates``,
+    ``design_values`` (per measurement, per design point: the runs' values, base units) and
+    ``correlation``; ``design_note``: the heaps per point, appended to the design's description;
+    ``chi2_fitted``: in-sample at the fitted value; ``moves``: the measurements (indices) it moves."""
+    design, held = candidate["design"], r.heldout
+    return {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
+            "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
+            "statistic": "log10 Bayes factor against the baseline, uniform prior over the range, "
+                         "normalised joint Gaussian likelihood at the fitted discrepancy",
+            "discrepancy_tau": r.fit.tau, "rejected": r.fit.rejected, "fit_p_value": _finite(r.fit.p_value),
+            "testable": verdict.testable, "untestable": list(verdict.untestable),
+            "unpredicted": list(verdict.unpredicted),
+            "heldout_by_condition": [
+                {"condition": c, "moved": bool(mv), "prior_sd_ratio": _finite(q), "p_value": _finite(pv),
+                 "log10_density_ratio": _finite(ld)}
+                for c, mv, q, pv, ld in zip(held.conditions, held.moved, held.prior_sd_ratio, held.p_condition,
+                                             held.log10_density)],
+            "heldout_log10_score": _finite(held.log10_score) if len(held.conditions) else None,
+            "correlation": list(candidate["correlation"].notes),
+            "correlation_matrix": candidate["correlation"].matrix.tolist(),
+            "baseline_value": design.baseline, "design_log": design.log,
+            "prior": r.evidence.prior, "heldout_gain": _finite(held.gain),
+            "design": design.describe() + design_note,
+            "lack_of_fit_p_min": min(s.lack_of_fit_p for s in candidate["surrogates"]),
+            # in-sample, at the fitted value: how much of the baseline's misfit the candidate can
+            # remove at all (the held-out gain says whether it predicts)
+            "chi2_fitted": chi2_fitted,
+            "moves": moves,
+            # the design runs themselves, per measurement (rows) and design point (columns): mean
+            # and sd over the seeds, base units
+            "design_points": [float(x) for x in design.points],
+            "design_means": [[float(np.mean(v)) for v in per_m] for per_m in candidate["design_values"]],
+            "design_sds": [[float(np.std(v, ddof=1)) if len(v) > 1 else None for v in per_m]
+                           for per_m in candidate["design_values"]]}
 
 
 def report(d: dict) -> str:
@@ -78,6 +121,9 @@ def report(d: dict) -> str:
             lof = "n/a" if r["lack_of_fit_p"] is None else f"{r['lack_of_fit_p']:.3g}"
             lines.append(f"| {r['index']} | {r['observable']} | {r['simulated']:.5g} | {r['at_target']:.5g} "
                          f"({r['at_target_se']:.2g}) | {r['shift']:+.3g} ({r['shift_se']:.2g}) | {share} | {lof} |")
+    elif d.get("heap_size_as_simulated"):
+        lines += ["", "Finite heap size: the measured heaps hold as many grains as the simulated ones "
+                      "(heap_particles): heap size moves nothing, and neither the size series nor the size check ran."]
     elif d.get("size_check") is None:
         lines += ["", "Finite heap size: not checked (no heap measurement, or no size_check_particles at this scale)."]
     lines += ["", "## Candidates", "", f"Tried: {', '.join(d['candidates_tried'])}.", "",

@@ -41,8 +41,11 @@ from post.diagnosis_plan import (  # noqa: F401
 from post.diagnosis_power import (  # noqa: F401
     TEST_GAIN, _baselines, compare_designs, plot_design_comparison, plot_power, power, power_summary)
 from post.diagnosis_report import (  # noqa: F401
-    _cond, _short, dropped_proposal_line, plot_candidates, plot_heldout, plot_proposals, plot_residuals,
+    _cond, _short, dropped_proposal_line, evidence_record, plot_candidates, plot_heldout, plot_proposals, plot_residuals,
     plot_surrogates, report)
+from post.diagnosis_next import (  # noqa: F401
+    PROPOSED_OBSERVABLES, _proposal_settings, choose_next_measurement, proposal_failures, proposal_items,
+    proposal_verdict)
 from post.diagnosis_runs import (  # noqa: F401
     FAILED, RUBBER, SYNTHETIC_SEED_BASE, TOLERATED_FAILURES, Campaign, DegenerateRun, Job, MissingRuns, RunFailure,
     Setting, _at_particles, _checked_restitution, _heap_cost, _key, _measure_heap, _samples, _speed_factor,
@@ -227,57 +230,6 @@ def measured_arrays(data) -> MeasuredArrays:
                           y=np.array([m.value_si for m in ms]), u=np.array([m.uncertainty_si for m in ms]))
 
 
-def proposal_failures(design: diagnosis.Design, point_samples: list[dict], proposals: list[Setting]) -> dict:
-    """The proposed conditions whose runs failed somewhere in a candidate's design: per setting, the
-    design values where runs failed (``values``), how many of how many runs (``runs_failed``,
-    ``runs``) and the first failure's ``reason``. Such a proposal has no surrogate over the range,
-    so it is dropped from the ranking for that candidate (the diagnosis itself goes on)."""
-    out = {}
-    for s in proposals:
-        per_point = [[r for r in ps[s] if isinstance(r, RunFailure)] for ps in point_samples]
-        bad = [(float(x), f) for x, f in zip(design.points, per_point) if f]
-        if bad:
-            out[s] = {"values": [x for x, _ in bad], "runs_failed": sum(len(f) for _, f in bad),
-                      "runs": sum(len(ps[s]) for ps in point_samples), "reason": bad[0][1][0].reason}
-    return out
-
-
-def _proposal_settings(tables: dict, table: dict, measured_settings: set[Setting]) -> list[Setting]:
-    mats = [m for m, v in tables["materials"]["materials"].items() if "density" in v]
-    heaps = tables["scale"]["diagnosis"]["heap_proposals"]
-    out = [Setting("drop", material=m, drop_height_mm=float(h)) for m in sorted(mats)
-           for h in table["proposals"]["drop_height"]]
-    if heaps:
-        out += [Setting("heap", rubber_fraction=float(f)) for f in table["proposals"]["rubber_fraction"]]
-    return [s for s in out if s not in measured_settings]
-
-
-#: What a proposed measurement would read: the laboratory's observables, as a dataset has them.
-PROPOSED_OBSERVABLES = ("rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer")
-
-
-def proposal_items(tables: dict, table: dict, settings: list[Setting]) -> tuple[list[Setting], list[tuple]]:
-    """The proposed settings (`_proposal_settings`) and their (setting, observable) items that have a
-    stated measurement noise (decks/diagnosis.yaml), in order."""
-    proposals = _proposal_settings(tables, table, set(settings))
-    sand = tables["segregation"]["sand_material"]
-    items = [(s, o) for s in proposals for o in observables_of(s, sand)
-             if o in table["measurement_noise"] and o in PROPOSED_OBSERVABLES]
-    return proposals, items
-
-
-def proposal_verdict(separation: float, heaps_proposed: bool, min_noise_units: float) -> tuple[bool, str | None]:
-    """Whether the best proposed measurement separates the two leading candidates by at least
-    ``min_noise_units`` units of its noise (decks/diagnosis.yaml; a proposal below that would not
-    decide between them), and why not."""
-    if separation >= min_noise_units:
-        return True, None
-    why = f"no simulated proposal separates the leading candidates by {min_noise_units:g} unit(s) of noise"
-    if not heaps_proposed:
-        why += " (only drops are proposed at this scale: diagnosis.heap_proposals is off)"
-    return False, why
-
-
 def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
              workers: int = 1, figures: bool = True, candidates: list[str] | None = None,
              cached_only: bool = False, design_heap_seeds: int | None = None) -> dict:
@@ -315,7 +267,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     # 1a. finite heap size, measured: the baseline's heaps at every size of the scale's series,
     # extrapolated to the measured heaps' size; the candidates are fitted to what is left
     heap_settings = [s for s in settings if s.kind == "heap"]
-    series = dscale.get("size_series")
+    same_size = heap_size_is_simulated(dscale, data.heap_particles)
+    series = None if same_size else dscale.get("size_series")
     size_series = None
     y_fit, u_fit = y, u
     if series and heap_settings:
@@ -325,7 +278,7 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
     # 1b. finite heap size: the baseline's heap measurements again with the size check's heaps
     size_check = None
-    n_large = None if series else dscale.get("size_check_particles")
+    n_large = None if series or same_size else dscale.get("size_check_particles")
     if n_large and heap_settings:
         large_tables = _at_particles(tables, n_large)
         large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
@@ -412,45 +365,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
         return [int(ms[i].index) for i in np.flatnonzero(moved)]
 
     # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
-    next_m = None
-    ranked = [v.name for v in decision.verdicts]
-    if prop_items and ranked:
-        # an untestable leading candidate: the measurement that would test it, against the baseline
-        compared = ranked[:1] if decision.reason == diagnosis.NOT_TESTABLE else ranked[:2]
-        # only the proposals every compared candidate could simulate over its whole design
-        usable = [i for i in range(len(prop_items))
-                  if all(per_candidate[n]["proposal_surrogates"][i] is not None for n in compared)]
-        left_out = [d for d in dropped if d["candidate"] in compared]
-        if not usable:
-            next_m = {"between": compared + (["baseline"] if len(compared) < 2 else []), "resolves": False,
-                      "reason": "every proposed condition failed to simulate in a compared candidate's design "
-                                "(dropped)", "dropped": left_out}
-        else:
-            preds = {}
-            for name in compared:
-                sur = [per_candidate[name]["proposal_surrogates"][i] for i in usable]
-                preds[name] = diagnosis.predictive(sur, by_name[name].fit)
-            if len(preds) < 2:   # one candidate: separate it from the baseline (its surrogates there)
-                sur = [per_candidate[ranked[0]]["proposal_surrogates"][i] for i in usable]
-                at = [s.predict([per_candidate[ranked[0]]["design"].baseline]) for s in sur]
-                preds["baseline"] = (np.array([m[0] for m, _ in at]), np.array([se[0] for _, se in at]))
-            noise = [float(table["measurement_noise"][prop_items[i][1]]) for i in usable]
-            pair, props = diagnosis.next_measurement(preds, usable, noise)
-            best = props[0]
-            s, o = prop_items[best.condition]
-            resolves, why = proposal_verdict(best.separation, tables["scale"]["diagnosis"]["heap_proposals"],
-                                             thresholds.min_noise_units)
-            next_m = {"between": list(pair), "setting": s.label, "observable": o,
-                      "separation_in_noise": best.separation, "resolves": resolves, "reason": why,
-                      "predictions": {pair[0]: best.mean_a, pair[1]: best.mean_b},
-                      # every simulated proposal, best first: both predictions (base units) and the noise
-                      "ranking": [{"setting": prop_items[p.condition][0].label,
-                                   "observable": prop_items[p.condition][1],
-                                   "separation_in_noise": p.separation, "means": [p.mean_a, p.mean_b],
-                                   "sds": [p.sd_a, p.sd_b], "noise": p.noise} for p in props],
-                      "dropped": left_out}
-    elif not prop_items:
-        next_m = {"reason": "no proposed condition is simulated at this scale (decks/diagnosis.yaml proposals)"}
+    next_m = choose_next_measurement(decision, by_name, per_candidate, prop_items, dropped,
+                                     table["measurement_noise"], dscale["heap_proposals"], thresholds.min_noise_units)
 
     def measurement_rows(zs):
         return [{"index": m.index, "study": m.study, "observable": m.observable, "conditions": m.conditions,
@@ -480,43 +396,15 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                   "heldout_z_before": [_num(v) for v in gain_src.z_baseline],
                   "heldout_z_after": [_num(v) for v in gain_src.z_fitted]}
                  if gain_src else None),
-        "evidence": {r.name: {"value": r.fit.best, "ci95": [r.fit.low, r.fit.high], "interval_kind": r.fit.kind,
-                              "log10_bayes": r.evidence.log10_bayes, "log10_marginal": r.evidence.log10_marginal,
-                              "statistic": "log10 Bayes factor against the baseline, uniform prior over the range, "
-                                           "normalised joint Gaussian likelihood at the fitted discrepancy",
-                              "discrepancy_tau": r.fit.tau, "rejected": r.fit.rejected,
-                              "fit_p_value": _num(r.fit.p_value),
-                              "testable": verdicts[r.name].testable, "untestable": list(verdicts[r.name].untestable),
-                              "unpredicted": list(verdicts[r.name].unpredicted),
-                              "heldout_by_condition": [
-                                  {"condition": c, "moved": bool(mv), "prior_sd_ratio": _num(q), "p_value": _num(pv),
-                                   "log10_density_ratio": _num(ld)}
-                                  for c, mv, q, pv, ld in zip(r.heldout.conditions, r.heldout.moved,
-                                                               r.heldout.prior_sd_ratio, r.heldout.p_condition,
-                                                               r.heldout.log10_density)],
-                              "heldout_log10_score": _num(r.heldout.log10_score) if len(r.heldout.conditions) else None,
-                              "correlation": list(per_candidate[r.name]["correlation"].notes),
-                              "correlation_matrix": per_candidate[r.name]["correlation"].matrix.tolist(),
-                              "baseline_value": per_candidate[r.name]["design"].baseline,
-                              "design_log": per_candidate[r.name]["design"].log,
-                              "prior": r.evidence.prior, "heldout_gain": _num(r.heldout.gain),
-                              "design": per_candidate[r.name]["design"].describe()
-                              + f"; heaps: {len(heap_seeds)} seed(s) per spaced point, {len(seeds)} at the baseline",
-                              "lack_of_fit_p_min": min(s.lack_of_fit_p for s in per_candidate[r.name]["surrogates"]),
-                              # in-sample, at the fitted value: how much of the baseline's misfit the
-                              # candidate can remove at all (the held-out gain says whether it predicts)
-                              "chi2_fitted": fitted_residuals(r.name)["chi2"],
-                              "moves": moved_measurements(r.name),
-                              # the design runs themselves, per measurement (rows) and design point
-                              # (columns): mean and sd over the seeds, base units
-                              "design_points": [float(x) for x in per_candidate[r.name]["design"].points],
-                              "design_means": [[float(np.mean(v)) for v in per_m]
-                                               for per_m in per_candidate[r.name]["design_values"]],
-                              "design_sds": [[float(np.std(v, ddof=1)) if len(v) > 1 else None for v in per_m]
-                                             for per_m in per_candidate[r.name]["design_values"]]}
+        "evidence": {r.name: evidence_record(r, verdicts[r.name], per_candidate[r.name],
+                                             f"; heaps: {len(heap_seeds)} seed(s) per spaced point, "
+                                             f"{len(seeds)} at the baseline",
+                                             fitted_residuals(r.name)["chi2"], moved_measurements(r.name))
                      for r in results},
         "candidates_tried": list(exts),
         "size_check": size_check,
+        # the measured heaps hold as many grains as the simulated ones: heap size can move nothing
+        "heap_size_as_simulated": bool(same_size and heap_settings),
         "size_series": ({k: v for k, v in size_series.items() if k not in ("y_corrected", "u_corrected")}
                         if size_series else None),
         "measurements_fitted": {"values": [float(v) for v in y_fit], "uncertainties": [float(v) for v in u_fit],
@@ -546,6 +434,14 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
 
 #: The named cause when the baseline fits once its heaps are as large as the measured ones.
 FINITE_HEAP_SIZE = "finite_heap_size"
+
+
+def heap_size_is_simulated(dscale: dict, heap_particles: int | None) -> bool:
+    """Whether the measured heaps' stated grain count is the diagnosis's own heap size: then the
+    heap-size shift to them is zero by construction (`post.finite_size`: m(N) - m(N) = 0), and
+    neither the size series nor the size check is run (a synthetic dataset of the diagnosis's own
+    scale states its heaps' size so)."""
+    return heap_particles is not None and int(heap_particles) == int(dscale["particles"])
 
 
 def series_seeds(dscale: dict, particles: int) -> list[int]:

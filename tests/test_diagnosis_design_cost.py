@@ -49,6 +49,22 @@ def test_the_plan_counts_each_stage_of_the_papers_data(root, tmp_path, heap_seed
     assert len({(r["stage"], r["kind"]) for r in rows}) >= 4
 
 
+def test_heaps_of_the_simulated_size_plan_no_size_series(root, tmp_path):
+    import yaml
+
+    data = yaml.safe_load((root / "decks" / "measured" / "paper.yaml").read_text())
+    n = config.load_tables(root, "default")["scale"]["diagnosis"]["particles"]
+    stages = {}
+    for stated in (n, 2 * n):
+        path = tmp_path / f"stated-{stated}.yaml"
+        path.write_text(yaml.safe_dump({**data, "heap_particles": stated}, sort_keys=False))
+        rows = diagnosis_study.plan(root, "default", path, E, tmp_path / "runs", [])["runs"]
+        stages[stated] = {r["stage"] for r in rows}
+    # the shift to heaps of the simulated size is zero by construction: neither series nor check
+    assert stages[n] == {"baseline"}
+    assert "size series" in stages[2 * n]
+
+
 def test_the_plan_refuses_an_unknown_candidate(root, tmp_path):
     with pytest.raises(config.TableError, match="not in .*extensions.yaml"):
         diagnosis_study.plan(root, "default", root / "decks" / "measured" / "paper.yaml", E, tmp_path, ["moisture"])

@@ -60,6 +60,7 @@ LAYERS = {
     "diagnosis_pair": WORKFLOW,
     "diagnosis_plan": WORKFLOW,
     "diagnosis_power": WORKFLOW,
+    "diagnosis_next": WORKFLOW,
     "diagnosis_report": WORKFLOW,
     "diagnosis_runs": WORKFLOW,
     "diagnosis_study": WORKFLOW,

@@ -93,7 +93,8 @@ def test_the_same_heap_size_finds_nothing(heap_size):
     assert data["heap_particles"] == 6000
     assert d["named_cause"] is None
     assert d["reason"] == diagnosis.NO_DISCREPANCY
-    assert all(r["shift"] == pytest.approx(0.0, abs=1e-12) for r in d["size_series"]["measurements"])
+    # heaps of the simulated size: the shift to them is zero by construction, so no series is run
+    assert d["heap_size_as_simulated"] and d["size_series"] is None and d["size_check"] is None
 
 
 def test_an_unstated_heap_size_is_not_separated_from_missing_physics(heap_size):
