@@ -280,25 +280,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     size_check = None
     n_large = None if series or same_size else dscale.get("size_check_particles")
     if n_large and heap_settings:
-        large_tables = _at_particles(tables, n_large)
-        large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
-        samples_large = [observable_values(large if s.kind == "heap" else base_samples, s, m.observable)
-                         for s, m in zip(settings_of, ms)]
-        base_large = diagnosis.residuals(y, u, samples_large, flag_z=thresholds.flag_z)
-        rows = []
-        for i, (s, m) in enumerate(zip(settings_of, ms)):
-            if s.kind != "heap":
-                continue
-            a, b = observable_values(base_samples, s, m.observable), observable_values(large, s, m.observable)
-            diff, se, significant = finite_size.shift_between(a, b)
-            rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
-                         "simulated": float(a.mean()), "simulated_large": float(b.mean()), "shift": diff,
-                         "shift_se": se, "shift_significant": significant,
-                         "z": float(base.z[i]), "z_large": float(base_large.z[i])})
-        size_check = {"particles": dscale["particles"], "particles_large": n_large, "measurements": rows,
-                      "chi2_large": base_large.chi2, "p_value_large": base_large.p_value,
-                      "artefact": diagnosis.size_artefact(base.p_value, base_large.p_value, rows,
-                                                          thresholds.discrepancy_p)}
+        size_check = size_check_shift(campaign, tables, e, heap_settings, seeds, runs, settings_of, ms, y, u, base,
+                                      base_samples, n_large, thresholds)
 
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate, dropped = [], {}, []
@@ -430,6 +413,33 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     (outdir / "report.md").write_text(report(out))
     write_json(out, outdir / "diagnosis.json")   # last: its presence means the diagnosis is complete
     return out
+
+
+def size_check_shift(campaign: Campaign, tables: dict, e: dict, heap_settings: list[Setting], seeds: list[int],
+                     runs: Path, settings_of: list, ms, y: np.ndarray, u: np.ndarray, base, base_samples: dict,
+                     n_large: int, thresholds) -> dict:
+    """The baseline's heap measurements again with heaps of ``n_large`` particles (the scale's
+    ``size_check_particles``, where no size series is set): per measurement the shift between the
+    two sizes and its significance (`post.finite_size.shift_between`), the baseline's chi-square
+    with the large heaps, and whether the misfit is a size artefact (`post.diagnosis.size_artefact`)."""
+    large_tables = _at_particles(tables, n_large)
+    large = _samples(campaign, large_tables, e, heap_settings, seeds, runs, f"size check, {n_large} particles")
+    samples_large = [observable_values(large if s.kind == "heap" else base_samples, s, m.observable)
+                     for s, m in zip(settings_of, ms)]
+    base_large = diagnosis.residuals(y, u, samples_large, flag_z=thresholds.flag_z)
+    rows = []
+    for i, (s, m) in enumerate(zip(settings_of, ms)):
+        if s.kind != "heap":
+            continue
+        a, b = observable_values(base_samples, s, m.observable), observable_values(large, s, m.observable)
+        diff, se, significant = finite_size.shift_between(a, b)
+        rows.append({"index": m.index, "observable": m.observable, "conditions": m.conditions,
+                     "simulated": float(a.mean()), "simulated_large": float(b.mean()), "shift": diff,
+                     "shift_se": se, "shift_significant": significant,
+                     "z": float(base.z[i]), "z_large": float(base_large.z[i])})
+    return {"particles": tables["scale"]["diagnosis"]["particles"], "particles_large": n_large, "measurements": rows,
+            "chi2_large": base_large.chi2, "p_value_large": base_large.p_value,
+            "artefact": diagnosis.size_artefact(base.p_value, base_large.p_value, rows, thresholds.discrepancy_p)}
 
 
 #: The named cause when the baseline fits once its heaps are as large as the measured ones.

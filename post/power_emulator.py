@@ -12,7 +12,9 @@ from DEM runs: the mean of ``replicates`` correlated seed draws plus the instrum
 sqrt(noise**2 + s**2 / n). The dataset is then diagnosed against the same designs with the same
 rule (`post.diagnosis.assess_candidate`, `name_cause`), as the DEM power table diagnoses its
 datasets against the cached designs. Per planted magnitude (and the null): right cause, wrong
-cause, false alarm, interval coverage, each with its Clopper-Pearson 95 % interval
+cause, false alarm, interval coverage, and ``test_pass`` (what a planted-effect test asks: the right
+cause, the truth inside its interval, held-out gain at least `TEST_GAIN`), each with its
+Clopper-Pearson 95 % interval
 (`post.stats.clopper_pearson`).
 
 What the emulator leaves out, and the DEM power table includes: the surrogate's own error as a
@@ -34,6 +36,7 @@ import numpy as np
 
 from post import cli
 from post import diagnosis as dg
+from post.diagnosis_power import TEST_GAIN
 from post.stats import clopper_pearson
 from post.tables import load_table
 
@@ -111,7 +114,7 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         ref = emulators[cand] if cand else next(iter(emulators.values()))
         expected = (np.array([s.predict([value])[0][0] for s in ref.surrogates]) if cand else
                     np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
-        right = wrong = named = covered = 0
+        right = wrong = named = covered = passed = 0
         for _ in range(datasets):
             y, u = draw_dataset(rng, expected, _seed_cov(ref), noise, replicates)
             base = dg.residuals(y, u, baseline_samples, flag_z=thresholds.flag_z)
@@ -122,10 +125,14 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
             if cand:
                 right += decision.named_cause == cand
                 wrong += decision.named_cause not in (None, cand)
-                fit = next(r.fit for r in results if r.name == cand)
-                covered += fit.low <= value <= fit.high
+                r = next(r for r in results if r.name == cand)
+                inside = r.fit.low <= value <= r.fit.high
+                covered += inside
+                # what a planted-effect test asks: named, the truth inside, held-out gain >= TEST_GAIN
+                passed += bool(decision.named_cause == cand and inside and r.heldout.gain >= TEST_GAIN)
         row = {"candidate": cand or "none", "value": value, "datasets": datasets}
-        shares = ({"right_cause": right, "wrong_cause": wrong, "interval_coverage": covered} if cand
+        shares = ({"right_cause": right, "wrong_cause": wrong, "interval_coverage": covered, "test_pass": passed}
+                  if cand
                   else {"false_alarm": named})
         for k, count in shares.items():
             lo, hi = clopper_pearson(count, datasets)

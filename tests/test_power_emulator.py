@@ -38,6 +38,8 @@ def test_the_emulators_rates_for_a_planted_cause_and_the_null(thresholds):
     assert planted["interval_coverage"] >= 0.85
     assert null["false_alarm_high"] <= 0.1
     assert 0.0 <= planted["right_cause_low"] <= planted["right_cause"] <= planted["right_cause_high"] <= 1.0
+    # a test's pass (named, inside, gain >= 2) is a subset of the right cause and of the coverage
+    assert 0.0 < planted["test_pass"] <= min(planted["right_cause"], planted["interval_coverage"])
 
 
 def test_a_design_of_means_and_sds_rebuilds_its_surrogate():
