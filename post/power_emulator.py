@@ -12,7 +12,7 @@ from DEM runs: the mean of ``replicates`` correlated seed draws plus the instrum
 sqrt(noise**2 + s**2 / n). The dataset is then diagnosed against the same designs with the same
 rule (`post.diagnosis.assess_candidate`, `name_cause`), as the DEM power table diagnoses its
 datasets against the cached designs. Per planted magnitude (and the null): right cause, wrong
-cause, false alarm, interval coverage, and ``test_pass`` (what a planted-effect test asks: the right
+cause, false alarm, interval coverage, the baseline's rejection (its chi-square gate), and ``test_pass`` (what a planted-effect test asks: the right
 cause, the truth inside its interval, held-out gain at least `TEST_GAIN`), each with its
 Clopper-Pearson 95 % interval
 (`post.stats.clopper_pearson`).
@@ -114,7 +114,8 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         ref = emulators[cand] if cand else next(iter(emulators.values()))
         expected = (np.array([s.predict([value])[0][0] for s in ref.surrogates]) if cand else
                     np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
-        right = wrong = named = covered = passed = 0
+        right = wrong = named = covered = passed = rejected = 0
+        reasons: dict[str, int] = {}
         for _ in range(datasets):
             y, u = draw_dataset(rng, expected, _seed_cov(ref), noise, replicates)
             base = dg.residuals(y, u, baseline_samples, flag_z=thresholds.flag_z)
@@ -122,6 +123,8 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
                                            correlation=e.correlation) for e in emulators.values()]
             decision = dg.name_cause(base, results, thresholds)
             named += decision.named_cause is not None
+            rejected += bool(base.p_value < thresholds.discrepancy_p)
+            reasons[decision.reason] = reasons.get(decision.reason, 0) + 1
             if cand:
                 right += decision.named_cause == cand
                 wrong += decision.named_cause not in (None, cand)
@@ -130,10 +133,12 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
                 covered += inside
                 # what a planted-effect test asks: named, the truth inside, held-out gain >= TEST_GAIN
                 passed += bool(decision.named_cause == cand and inside and r.heldout.gain >= TEST_GAIN)
-        row = {"candidate": cand or "none", "value": value, "datasets": datasets}
-        shares = ({"right_cause": right, "wrong_cause": wrong, "interval_coverage": covered, "test_pass": passed}
-                  if cand
-                  else {"false_alarm": named})
+        # why nothing (or something) was named: each decision's reason, most frequent first
+        row = {"candidate": cand or "none", "value": value, "datasets": datasets,
+               "reasons": "; ".join(f"{k}: {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))}
+        shares = ({"baseline_rejected": rejected, "right_cause": right, "wrong_cause": wrong,
+                   "interval_coverage": covered, "test_pass": passed} if cand
+                  else {"baseline_rejected": rejected, "false_alarm": named})
         for k, count in shares.items():
             lo, hi = clopper_pearson(count, datasets)
             row.update({k: count / datasets, f"{k}_low": lo, f"{k}_high": hi})
