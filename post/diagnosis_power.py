@@ -13,6 +13,7 @@ over the emulator, without DEM runs, is `post.power_emulator`.
 from __future__ import annotations
 
 import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -193,7 +194,10 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
         for column, label, style in (("right_cause", "right cause named", "o-"),
                                      ("interval_coverage", "truth in the 95 % interval", "s--"),
                                      ("all_three", f"named, in interval, gain >= {TEST_GAIN:g}", "^-"),
-                                     ("wrong_cause", "wrong cause named", "x:")):
+                                     ("wrong_cause", "wrong cause named", "x:"),
+                                     ("baseline_rejected", "baseline rejected", "d:")):
+            if column not in g:   # the baseline's rejection: in the emulator's table only
+                continue
             line, = ax.plot(g["value"], g[column], style, label=label, ms=5)
             if f"{column}_low" in g and column != "wrong_cause":   # the Clopper-Pearson 95 % band
                 ax.fill_between(g["value"], g[f"{column}_low"], g[f"{column}_high"], color=line.get_color(),
@@ -210,8 +214,9 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
     null = summary[summary["candidate"] == "none"]
     if len(null):
         hi = f", at most {null['false_alarm_high'].iloc[0]:.0%} (95 %)" if "false_alarm_high" in null else ""
-        fig.suptitle(f"null: a cause named in {null['false_alarm'].iloc[0]:.0%} of {int(null['datasets'].iloc[0])} "
-                     f"datasets (false alarms{hi})", fontsize=9)
+        title = (f"null: a cause named in {null['false_alarm'].iloc[0]:.0%} of {int(null['datasets'].iloc[0])} "
+                 f"datasets (false alarms{hi})")
+        fig.suptitle(textwrap.fill(title, 60 * len(names)), fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -12,7 +12,7 @@ from DEM runs: the mean of ``replicates`` correlated seed draws plus the instrum
 sqrt(noise**2 + s**2 / n). The dataset is then diagnosed against the same designs with the same
 rule (`post.diagnosis.assess_candidate`, `name_cause`), as the DEM power table diagnoses its
 datasets against the cached designs. Per planted magnitude (and the null): right cause, wrong
-cause, false alarm, interval coverage, the baseline's rejection (its chi-square gate), and ``test_pass`` (what a planted-effect test asks: the right
+cause, false alarm, interval coverage, the baseline's rejection (its chi-square gate), and ``all_three`` (what a planted-effect test asks: the right
 cause, the truth inside its interval, held-out gain at least `TEST_GAIN`), each with its
 Clopper-Pearson 95 % interval
 (`post.stats.clopper_pearson`).
@@ -36,7 +36,7 @@ import numpy as np
 
 from post import cli
 from post import diagnosis as dg
-from post.diagnosis_power import TEST_GAIN
+from post.diagnosis_power import TEST_GAIN, plot_power
 from post.stats import clopper_pearson
 from post.tables import load_table
 
@@ -137,7 +137,7 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         row = {"candidate": cand or "none", "value": value, "datasets": datasets,
                "reasons": "; ".join(f"{k}: {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))}
         shares = ({"baseline_rejected": rejected, "right_cause": right, "wrong_cause": wrong,
-                   "interval_coverage": covered, "test_pass": passed} if cand
+                   "interval_coverage": covered, "all_three": passed} if cand
                   else {"baseline_rejected": rejected, "false_alarm": named})
         for k, count in shares.items():
             lo, hi = clopper_pearson(count, datasets)
@@ -182,7 +182,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
                  args.seed)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_csv(pd.DataFrame(rows), args.out / "power_emulator.csv")
+    table = pd.DataFrame(rows)
+    write_csv(table, args.out / "power_emulator.csv")
+    # the same curves as the DEM power table's (`post.diagnosis_power.plot_power`), to compare them
+    plot_power(table, args.out / "power_emulator.png",
+               {name: float(ev["baseline_value"]) for name, ev in d["evidence"].items()})
     for r in rows:
         print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
     return 0

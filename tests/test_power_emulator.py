@@ -39,7 +39,7 @@ def test_the_emulators_rates_for_a_planted_cause_and_the_null(thresholds):
     assert null["false_alarm_high"] <= 0.1
     assert 0.0 <= planted["right_cause_low"] <= planted["right_cause"] <= planted["right_cause_high"] <= 1.0
     # a test's pass (named, inside, gain >= 2) is a subset of the right cause and of the coverage
-    assert 0.0 < planted["test_pass"] <= min(planted["right_cause"], planted["interval_coverage"])
+    assert 0.0 < planted["all_three"] <= min(planted["right_cause"], planted["interval_coverage"])
 
 
 def test_a_design_of_means_and_sds_rebuilds_its_surrogate():
@@ -91,6 +91,7 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
                     "--datasets", "30", "--out", str(tmp_path / "out")]) == 0
     table = pd.read_csv(tmp_path / "out" / "power_emulator.csv")
     assert list(table["candidate"]) == ["heap_cause", "none"] and table["right_cause"].iloc[0] >= 0.8
+    assert (tmp_path / "out" / "power_emulator.png").stat().st_size > 0   # the curves, as the DEM table's
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "moisture=1", "--out",
                     str(tmp_path / "out2")]) == 2
     assert "moisture" in capsys.readouterr().err and not (tmp_path / "out2").exists()
