@@ -56,6 +56,19 @@ def smoke_restitution(tmp_path_factory) -> Path:
     return work
 
 
+def run_snakemake(work: Path, *args: str, timeout: int = 1800) -> subprocess.CompletedProcess:
+    """``snakemake --cores 2 ARGS`` in ``work``, its output captured."""
+    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args], cwd=work,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def simulated_heaps(work: Path) -> list[str]:
+    """The diagnosis's heaps that ran in ``work`` (a LIGGGHTS log beside them) rather than coming
+    from the bank, by run directory name."""
+    heaps = work / "results" / "diagnosis" / "runs" / "heaps"
+    return sorted(p.parent.name for p in heaps.rglob("log.txt")) if heaps.exists() else []
+
+
 def reran_restitution(proc: subprocess.CompletedProcess) -> bool:
     """Whether a Snakemake run started from ``smoke_restitution``'s results ran a drop again."""
     return "restitution_calibrate" in proc.stdout + proc.stderr or "restitution_sweep" in proc.stdout + proc.stderr

@@ -20,14 +20,11 @@ diagnosis; no heap is simulated (asserted).
 """
 
 import json
-import subprocess
-import sys
 
 import pytest
 import yaml
 
-from post import diagnosis
-from tests.conftest import ROOT, copy_project
+from tests.conftest import ROOT, copy_project, run_snakemake, simulated_heaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
@@ -36,20 +33,15 @@ DATASETS = ("heaps-null",)
 CANDIDATES = "cohesion,pp_restitution"
 
 
-def snakemake(work, *args, timeout=1800):
-    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args], cwd=work,
-                          capture_output=True, text=True, timeout=timeout)
-
-
 @pytest.fixture(scope="module")
 def heap_causes(tmp_path_factory):
     work = copy_project(tmp_path_factory.mktemp("heap-causes"))
     out = {}
     for name in DATASETS:
-        proc = snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
+        proc = run_snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         measured = work / "results" / "synthetic" / f"{name}.yaml"
-        proc = snakemake(work, "diagnose", "--config", f"measured={measured}", f"candidates={CANDIDATES}")
+        proc = run_snakemake(work, "diagnose", "--config", f"measured={measured}", f"candidates={CANDIDATES}")
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         out[name] = (json.loads((work / "results" / "diagnosis" / name / "diagnosis.json").read_text()),
                      yaml.safe_load(measured.read_text()), yaml.safe_load((TRUTHS / f"{name}.yaml").read_text()))
@@ -58,8 +50,7 @@ def heap_causes(tmp_path_factory):
 
 def test_no_heap_is_simulated_every_one_is_banked(heap_causes):
     work, out = heap_causes
-    heaps = work / "results" / "diagnosis" / "runs" / "heaps"
-    simulated = sorted(p.parent.name for p in heaps.rglob("log.txt")) if heaps.exists() else []
+    simulated = simulated_heaps(work)
     assert simulated == [], f"heaps simulated instead of taken from the bank: {simulated}"
     for name in DATASETS:
         d, data, _ = out[name]

@@ -16,28 +16,21 @@ of the synthesis and the diagnosis; no heap is simulated here (asserted).
 """
 
 import json
-import subprocess
-import sys
 
 import pytest
 import yaml
 
 from post import diagnosis
 from post.diagnosis_study import FINITE_HEAP_SIZE
-from tests.conftest import ROOT, copy_project
+from tests.conftest import ROOT, copy_project, run_snakemake, simulated_heaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
 TRUTHS = ROOT / "tests" / "truths"
 
 
-def snakemake(work, *args, timeout=1800):
-    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "2", *args], cwd=work,
-                          capture_output=True, text=True, timeout=timeout)
-
-
 def diagnose(work, measured, name):
-    proc = snakemake(work, "diagnose", "--config", f"measured={measured}", "candidates=none")
+    proc = run_snakemake(work, "diagnose", "--config", f"measured={measured}", "candidates=none")
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return json.loads((work / "results" / "diagnosis" / name / "diagnosis.json").read_text())
 
@@ -47,7 +40,7 @@ def heap_size(tmp_path_factory):
     work = copy_project(tmp_path_factory.mktemp("heap-size"))
     out = {}
     for name in ("sand-heap-12000", "sand-heap-6000"):
-        proc = snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
+        proc = run_snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         measured = work / "results" / "synthetic" / f"{name}.yaml"
         out[name] = (diagnose(work, measured, name), yaml.safe_load(measured.read_text()))
@@ -63,8 +56,7 @@ def heap_size(tmp_path_factory):
 
 def test_no_heap_is_simulated_every_one_is_banked(heap_size):
     work, out = heap_size
-    heaps = work / "results" / "diagnosis" / "runs" / "heaps"
-    simulated = sorted(p.parent.name for p in heaps.rglob("log.txt")) if heaps.exists() else []
+    simulated = simulated_heaps(work)
     assert simulated == [], f"heaps simulated instead of taken from the bank: {simulated}"
     # the second and third datasets ask for nothing the first did not (drops at the proposals included)
     assert out["sand-heap-6000"][0]["n_dem_runs"] == 0 and out["unstated"][0]["n_dem_runs"] == 0
