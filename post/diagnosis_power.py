@@ -213,8 +213,8 @@ def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -
     axes[0][0].legend(fontsize=7, loc="center right")
     null = summary[summary["candidate"] == "none"]
     if len(null):
-        hi = f", at most {null['false_alarm_high'].iloc[0]:.0%} (95 %)" if "false_alarm_high" in null else ""
-        title = (f"null: a cause named in {null['false_alarm'].iloc[0]:.0%} of {int(null['datasets'].iloc[0])} "
+        hi = f", at most {null['false_alarm_high'].iloc[0]:.1%} (95 %)" if "false_alarm_high" in null else ""
+        title = (f"null: a cause named in {null['false_alarm'].iloc[0]:.1%} of {int(null['datasets'].iloc[0])} "
                  f"datasets (false alarms{hi})")
         fig.suptitle(textwrap.fill(title, 60 * len(names)), fontsize=9)
     fig.tight_layout()

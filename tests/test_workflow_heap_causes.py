@@ -1,19 +1,19 @@
-"""Heap causes planted and a null at the default scale, through real Snakemake runs.
+"""Heap causes planted and nulls at the default scale, through real Snakemake runs.
 
-The layout is the paper's (the drops of both beads, the sand heap, the 50/50 mixture's two sand
-fractions) with the mixture's angle added: two heap conditions, so that a candidate acting on
-heaps can be fitted to one and tested on the other. The null, ``tests/truths/heaps-null.yaml``, is
-the baseline itself: nothing may be named. It is diagnosed against the candidates whose designs are
-banked for this layout (``CANDIDATES``: cohesion and the particle-particle restitution).
+Two layouts (docs/heap-causes.md). The paper's: the drops of both beads, the sand heap, the 50/50
+mixture's two sand fractions, with the mixture's angle added, so that a candidate acting on heaps
+can be fitted to one heap condition and tested on the other. On it no heap cause reaches 80 % power
+over the emulator (cohesion is never named: it moves the mixture's angle only; the
+particle-particle restitution at most 0.76), so only its null runs here
+(``tests/truths/heaps-null.yaml``, against cohesion and the restitution).
 
-Measured on this layout (docs/diagnosis-rule.md, "Heap causes on the paper's layout"): cohesion
-moves the mixture's angle (+3.8 degrees over 0-1000 J/m3) and not the sand heap's (+1.2, about one
-noise unit), so it is never named here (0 of 1000 emulated datasets at any magnitude up to the
-range's top); the particle-particle restitution is named in at most 0.76 of emulated datasets at
-any magnitude. No heap cause reaches 80 % on this layout, so no planted heap test is run on it:
-its magnitude would have to be chosen by trial. The null is.
+The three-heap layout adds a 25 % sand mixture (rubber fraction 0.75: its angle and sand
+fractions), a third heap condition. Its planted dataset's cause and magnitude are the ones its
+power table supports (docs/heap-causes.md, "Three heap conditions"); its null is the baseline.
+What is asserted of a planted dataset is what that table counts: the cause named, the planted
+value inside the 95 % interval, a held-out gain of at least ``TEST_GAIN``.
 
-Every heap (the truth's replicates, the baseline's, the candidates' designs) is a banked run
+Every heap (the truths' replicates, the baseline's, the candidates' designs) is a banked run
 (`post.bank`, verified by tests/test_bank.py); the truths' seeds (1,000,000 and up) are no design
 run's. What runs live is Snakemake, the restitution drops and every step of the synthesis and the
 diagnosis; no heap is simulated (asserted).
@@ -24,24 +24,31 @@ import json
 import pytest
 import yaml
 
+from post.diagnosis_power import TEST_GAIN
 from tests.conftest import ROOT, copy_project, run_snakemake, simulated_heaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
 
 TRUTHS = ROOT / "tests" / "truths"
-DATASETS = ("heaps-null",)
-CANDIDATES = "cohesion,pp_restitution"
+# dataset (a truth file of tests/truths/) -> the candidates it is diagnosed against: those whose
+# designs are banked for its layout
+DATASETS = {
+    "heaps-null": "cohesion,pp_restitution",
+    "three-heaps-null": "pp_restitution",
+    "three-heaps-pp-restitution": "pp_restitution",
+}
+PLANTED = [name for name in DATASETS if yaml.safe_load((TRUTHS / f"{name}.yaml").read_text())["extension"] != "none"]
 
 
 @pytest.fixture(scope="module")
 def heap_causes(tmp_path_factory):
     work = copy_project(tmp_path_factory.mktemp("heap-causes"))
     out = {}
-    for name in DATASETS:
+    for name, candidates in DATASETS.items():
         proc = run_snakemake(work, "synthesize", "--config", f"truth={TRUTHS / name}.yaml")
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         measured = work / "results" / "synthetic" / f"{name}.yaml"
-        proc = run_snakemake(work, "diagnose", "--config", f"measured={measured}", f"candidates={CANDIDATES}")
+        proc = run_snakemake(work, "diagnose", "--config", f"measured={measured}", f"candidates={candidates}")
         assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
         out[name] = (json.loads((work / "results" / "diagnosis" / name / "diagnosis.json").read_text()),
                      yaml.safe_load(measured.read_text()), yaml.safe_load((TRUTHS / f"{name}.yaml").read_text()))
@@ -70,9 +77,26 @@ def test_cohesion_moves_the_mixtures_angle_only(heap_causes):
     assert not ev["testable"] and ev["untestable"] == ["heap rubber_fraction 0.5"]
 
 
-def test_the_null_names_nothing(heap_causes):
+@pytest.mark.parametrize("name", [n for n in DATASETS if n not in PLANTED])
+def test_the_null_names_nothing(heap_causes, name):
     _, out = heap_causes
-    d, _, _ = out["heaps-null"]
-    print(f"\nnull: baseline p {d['baseline']['p_value']:.3g}; named {d['named_cause']} ({d['reason']})")
+    d, _, _ = out[name]
+    print(f"\n{name}: baseline p {d['baseline']['p_value']:.3g}; named {d['named_cause']} ({d['reason']})")
     assert d["named_cause"] is None
+    assert d["n_dem_runs"] == 0
+
+
+@pytest.mark.parametrize("name", PLANTED)
+def test_the_planted_cause_is_named_with_its_value_inside_and_its_gain(heap_causes, name):
+    """The three conditions the power table counts (docs/heap-causes.md): the planted candidate
+    named, its planted value inside the 95 % interval, a held-out gain of at least TEST_GAIN."""
+    _, out = heap_causes
+    d, _, truth = out[name]
+    low, high = d["parameter"]["ci95"] if d["parameter"] else (None, None)
+    print(f"\n{name}: planted {truth['extension']} = {truth['value']}; named {d['named_cause']} "
+          f"({d['reason']}); interval [{low}, {high}]; gain {d['gain'] and d['gain']['ratio']}")
+    assert d["baseline"]["p_value"] < d["thresholds"]["discrepancy_p"]
+    assert d["named_cause"] == truth["extension"], d["reason"]
+    assert low <= truth["value"] <= high
+    assert d["gain"]["ratio"] >= TEST_GAIN
     assert d["n_dem_runs"] == 0
