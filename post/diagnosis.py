@@ -859,7 +859,11 @@ class Heldout:
     (small: the fit to the others does not predict this condition). ``prior_sd_ratio``: the
     posterior sd of the parameter from the other conditions over its prior sd (1: the others say
     nothing about it, the prediction is the prior's); ``moved``: whether the candidate moves the
-    condition at all. ``log10_score`` is the sum of ``log10_density``.
+    condition at all. ``log10_score`` is the sum of ``log10_density``. ``moved_measurements`` (N,):
+    which measurements the candidate moves (`moves`); ``gain_moved`` the gain over those alone, a
+    reported statistic that no naming rule reads: ``gain`` counts every measurement, so one that
+    neither model moves adds the same term to both RMS and pulls the ratio towards 1
+    (docs/heap-causes.md).
     """
 
     index: np.ndarray
@@ -873,10 +877,20 @@ class Heldout:
     p_condition: np.ndarray = field(default_factory=lambda: np.zeros(0))
     prior_sd_ratio: np.ndarray = field(default_factory=lambda: np.zeros(0))
     moved: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    moved_measurements: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def log10_score(self) -> float:
         return float(np.sum(self.log10_density))
+
+    @property
+    def gain_moved(self) -> float:
+        """rms(z_baseline) / rms(z_fitted) over the moved measurements; NaN when none is moved."""
+        m = np.asarray(self.moved_measurements, dtype=bool)
+        if m.size != self.z_baseline.size or not m.any():
+            return math.nan
+        r1 = _rms(self.z_fitted[m])
+        return _rms(self.z_baseline[m]) / r1 if r1 > 0 else math.inf
 
 
 def _block_log_density(mean_k, var_k, y_k, u_k, rho_k) -> np.ndarray:
@@ -940,7 +954,7 @@ def cross_validated(surrogates: Sequence[Surrogate], measured, measured_sd, labe
     return Heldout(index=np.arange(n), z_baseline=z0, z_fitted=z1, rmse_baseline=r0, rmse_fitted=r1,
                    gain=r0 / r1 if r1 > 0 else math.inf, conditions=tuple(distinct),
                    log10_density=np.array(dens), p_condition=np.array(pc), prior_sd_ratio=np.array(ratio),
-                   moved=np.array(moved, dtype=bool))
+                   moved=np.array(moved, dtype=bool), moved_measurements=np.asarray(moved_m, dtype=bool))
 
 
 @dataclass(frozen=True)

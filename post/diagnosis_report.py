@@ -67,6 +67,8 @@ def evidence_record(r, verdict, candidate: dict, design_note: str, chi2_fitted: 
             "correlation_matrix": candidate["correlation"].matrix.tolist(),
             "baseline_value": design.baseline, "design_log": design.log,
             "prior": r.evidence.prior, "heldout_gain": _finite(held.gain),
+            # over the moved measurements only: reported, read by no naming rule
+            "heldout_gain_moved": _finite(held.gain_moved),
             "design": design.describe() + design_note,
             "lack_of_fit_p_min": min(s.lack_of_fit_p for s in candidate["surrogates"]),
             # in-sample, at the fitted value: how much of the baseline's misfit the candidate can

@@ -114,7 +114,7 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         ref = emulators[cand] if cand else next(iter(emulators.values()))
         expected = (np.array([s.predict([value])[0][0] for s in ref.surrogates]) if cand else
                     np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
-        right = wrong = named = covered = passed = rejected = 0
+        right = wrong = named = covered = passed = passed_moved = rejected = 0
         reasons: dict[str, int] = {}
         for _ in range(datasets):
             y, u = draw_dataset(rng, expected, _seed_cov(ref), noise, replicates)
@@ -133,11 +133,13 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
                 covered += inside
                 # what a planted-effect test asks: named, the truth inside, held-out gain >= TEST_GAIN
                 passed += bool(decision.named_cause == cand and inside and r.heldout.gain >= TEST_GAIN)
+                # the same with the gain over the measurements the candidate moves (reported only)
+                passed_moved += bool(decision.named_cause == cand and inside and r.heldout.gain_moved >= TEST_GAIN)
         # why nothing (or something) was named: each decision's reason, most frequent first
         row = {"candidate": cand or "none", "value": value, "datasets": datasets,
                "reasons": "; ".join(f"{k}: {v}" for k, v in sorted(reasons.items(), key=lambda kv: -kv[1]))}
         shares = ({"baseline_rejected": rejected, "right_cause": right, "wrong_cause": wrong,
-                   "interval_coverage": covered, "all_three": passed} if cand
+                   "interval_coverage": covered, "all_three": passed, "all_three_moved": passed_moved} if cand
                   else {"baseline_rejected": rejected, "false_alarm": named})
         for k, count in shares.items():
             lo, hi = clopper_pearson(count, datasets)

@@ -67,3 +67,23 @@ def test_a_single_condition_has_nothing_to_hold_out():
     rng = np.random.default_rng(6)
     sur = surrogates([1.0, 1.0], rng)
     assert diagnosis.cross_validated(sur, np.array([1.5, 1.5]), np.full(2, 0.05), ["a", "a"], DESIGN, 0.95) is None
+
+
+def test_unmoved_measurements_dilute_the_gain_but_not_the_gain_over_moved_ones():
+    """Three responding conditions, then the same with six measurements no candidate moves (slope
+    0, measured at the baseline within noise): ``gain`` falls towards 1, ``gain_moved`` (the
+    reported statistic over the moved measurements) does not change."""
+    rng = np.random.default_rng(11)
+    u_moved = np.full(3, 0.05)
+    y_moved = np.array([1.5, 1.5, 1.5])
+    sur = surrogates([1.0, 1.0, 1.0], rng)
+    alone = diagnosis.cross_validated(sur, y_moved, u_moved, ["a", "b", "c"], DESIGN, 0.95)
+    idle = surrogates([0.0] * 6, np.random.default_rng(12))
+    y_idle = 0.05 * np.random.default_rng(13).standard_normal(6)
+    labels = ["a", "b", "c", "a", "b", "c", "a", "b", "c"]
+    both = diagnosis.cross_validated(sur + idle, np.concatenate([y_moved, y_idle]), np.full(9, 0.05), labels,
+                                     DESIGN, 0.95)
+    assert list(both.moved_measurements) == [True] * 3 + [False] * 6
+    assert alone.gain > 10 and both.gain < alone.gain / 1.5
+    assert both.gain_moved == pytest.approx(alone.gain_moved, rel=0.05)
+    assert alone.gain_moved == pytest.approx(alone.gain)
