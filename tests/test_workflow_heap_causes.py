@@ -25,6 +25,7 @@ import pytest
 import yaml
 
 from post.diagnosis_power import TEST_GAIN
+from post.measured import load_truth
 from tests.conftest import ROOT, copy_project, run_snakemake, simulated_heaps
 
 pytestmark = [pytest.mark.workflow, pytest.mark.liggghts]
@@ -37,7 +38,7 @@ DATASETS = {
     "three-heaps-null": "pp_restitution",
     "three-heaps-pp-restitution": "pp_restitution",
 }
-PLANTED = [name for name in DATASETS if yaml.safe_load((TRUTHS / f"{name}.yaml").read_text())["extension"] != "none"]
+PLANTED = [name for name in DATASETS if load_truth(TRUTHS / f"{name}.yaml", ROOT).extension is not None]
 
 
 @pytest.fixture(scope="module")
