@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from post import bank, config, diagnosis, extensions, measured
-from post.diagnosis_runs import Job, _at_particles, execute, execute_or_failure, is_cached, prepare, setting_of
+from post.diagnosis_runs import (Job, _at_particles, execute, execute_or_failure, is_cached, prepare, setting_of,
+                                 split_by_ranks)
 
 __all__ = ["plan", "run_planned", "heap_cost_class", "project_core_seconds"]
 
@@ -98,15 +99,21 @@ def run_planned(rows: list[dict], stages: list[str], workers: int = 1, max_parti
         print(f"[plan] {done}/{len(todo)}: {r['stage']}, {r['kind']}"
               + (f" of {r['particles']} particles" if r["particles"] else ""), file=sys.stderr, flush=True)
 
-    if workers > 1 and len(todo) > 1:
+    alone_keys = {j.key for j in split_by_ranks([r["job"] for r in todo], workers)[0]}
+    alone = [r for r in todo if r["job"].key in alone_keys]   # several ranks each: one at a time, first
+    shared = [r for r in todo if r["job"].key not in alone_keys]
+    for r in alone:
+        (execute_or_failure if r["proposal"] else execute)(r["job"])
+        report(r)
+    if workers > 1 and len(shared) > 1:
         from concurrent.futures import ProcessPoolExecutor, as_completed
-        with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-            futures = {pool.submit(execute_or_failure if r["proposal"] else execute, r["job"]): r for r in todo}
+        with ProcessPoolExecutor(max_workers=min(workers, len(shared))) as pool:
+            futures = {pool.submit(execute_or_failure if r["proposal"] else execute, r["job"]): r for r in shared}
             for f in as_completed(futures):
                 f.result()
                 report(futures[f])
     else:
-        for r in todo:
+        for r in shared:
             (execute_or_failure if r["proposal"] else execute)(r["job"])
             report(r)
     return done

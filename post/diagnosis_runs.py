@@ -164,6 +164,22 @@ def funnel_for(repose_table: dict, particles: int) -> dict:
     return extended_to_hold(repose_table["funnel"], particles / cap)
 
 
+def heap_ranks(dscale: dict, rubber_fraction: float, particles: int) -> int:
+    """MPI ranks of a diagnosis heap of ``rubber_fraction`` and ``particles`` (the scale's nominal count,
+    of the studies' size set): the entry of ``dscale["heap_ranks"]`` naming that heap, else the
+    scale's ``ranks``. Only the named heaps change deck (``ranks`` enters it), so a heap banked
+    before an entry was added keeps its key."""
+    for entry in dscale.get("heap_ranks") or ():
+        if math.isclose(entry["rubber_fraction"], rubber_fraction, abs_tol=1e-9) and entry["particles"] == particles:
+            return int(entry["ranks"])
+    return int(dscale["ranks"])
+
+
+def job_ranks(job: Job) -> int:
+    """The MPI processes a job starts: a heap's ranks, 1 for a drop."""
+    return int(job.payload["context"].get("ranks", 1)) if job.kind == "heap" else 1
+
+
 def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, runs_root: Path) -> Job:
     """A funnel heap of ``setting``'s composition with seed ``seed`` at the scale's diagnosis size."""
     rep, scale = tables["repose"], tables["scale"]["diagnosis"]
@@ -184,7 +200,7 @@ def heap_job(tables: dict, restitution_e: dict, setting: Setting, seed: int, run
               "particle_count": None}[scale["heap_amount"]]
     geometry = funnel_for(rep, scale["particles"])
     context = heap.heap_context(case, rep["heap"], geometry, tables["materials"], e, scale["particles"], seed,
-                                ranks=scale["ranks"],
+                                ranks=heap_ranks(scale, f, scale["particles"]),
                                 diameter_scale={RUBBER: features.get("rubber_diameter_scale", 1.0)},
                                 particle_restitution_factor=factor, solid_volume_of=amount)
     key = _key("heap", {"context": context, "funnel": geometry}, ("heap.in.j2", "_contact.j2"))
@@ -357,15 +373,29 @@ class Campaign:
                 raise MissingRuns(f"{what}: {len(missing)} of {len(items)} runs are not in the cache (first: "
                                   f"{missing[0].kind} {missing[0].workdir}); run without --cached-only")
         runner = execute_or_failure if tolerate else execute
-        if self.workers > 1 and len(items) > 1:
-            with ProcessPoolExecutor(max_workers=min(self.workers, len(items))) as pool:
-                outcomes = list(pool.map(runner, items))
+        alone, shared = split_by_ranks(items, self.workers)
+        # a heap of several ranks takes the workers' places: it runs by itself, never beside another run
+        outcomes = [runner(j) for j in alone]
+        if self.workers > 1 and len(shared) > 1:
+            with ProcessPoolExecutor(max_workers=min(self.workers, len(shared))) as pool:
+                outcomes += list(pool.map(runner, shared))
         else:
-            outcomes = [runner(j) for j in items]
+            outcomes += [runner(j) for j in shared]
+        items = alone + shared
         for j, (obs, ran) in zip(items, outcomes):
             self.results[j.key] = obs
             self.new_runs += int(ran)
         return [self.results[j.key] for j in jobs]
+
+
+def split_by_ranks(jobs: list[Job], workers: int) -> tuple[list[Job], list[Job]]:
+    """(jobs run one at a time, jobs run ``workers`` at a time): with more than one worker a job of
+    several MPI ranks runs alone, so that no more processes run than ``workers`` allows (its ranks
+    above it, if the table asks for more, are the table's choice). Order kept within each."""
+    if workers <= 1:
+        return [], list(jobs)
+    alone = [j for j in jobs if job_ranks(j) > 1]
+    return alone, [j for j in jobs if job_ranks(j) <= 1]
 
 
 def _samples(campaign: Campaign, tables: dict, e: dict, settings: list[Setting], seeds: list[int], runs: Path,

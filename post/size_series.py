@@ -91,6 +91,10 @@ def run_series(root: Path, scale: str, measured_path: Path, restitution_csvs: li
             record(stub, job, dr.execute(job)[0])
         elif only is None or stub["particles"] in only:
             todo.append((stub, job))
+    alone_keys = {j.key for j in dr.split_by_ranks([job for _, job in todo], workers)[0]}
+    for stub, job in [t for t in todo if t[1].key in alone_keys]:   # several ranks each: one at a time
+        record(stub, job, dr.execute(job)[0])
+    todo = [t for t in todo if t[1].key not in alone_keys]
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
             futures = {pool.submit(dr.execute, job): (stub, job) for stub, job in todo}

@@ -210,3 +210,37 @@ def test_running_a_plan_refuses_a_stage_it_does_not_have(root, tmp_path):
     # nothing to run: a stage whose runs are all cached, or heaps all above the bound, runs nothing
     assert diagnosis_study.run_planned(p["runs"], ["cohesion"], max_particles=100) == 0
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_heap_named_in_heap_ranks_alone_changes_its_deck_and_runs_by_itself(root, tmp_path, monkeypatch):
+    from post.diagnosis_runs import job_ranks, split_by_ranks
+
+    dscale = config.load_tables(root, "default")["scale"]["diagnosis"]
+    named = dscale["heap_ranks"]
+    assert named, "the default scale names a heap of more ranks (decks/scales/default.yaml, diagnosis.heap_ranks)"
+    paper = root / "decks" / "measured" / "paper.yaml"
+    rows = diagnosis_study.plan(root, "default", paper, E, tmp_path / "runs", [])["runs"]
+    real_load = config.load_tables
+
+    def without(r, scale):
+        t = real_load(r, scale)
+        t["scale"]["diagnosis"]["heap_ranks"] = []
+        return t
+
+    monkeypatch.setattr(config, "load_tables", without)
+    plain = diagnosis_study.plan(root, "default", paper, E, tmp_path / "runs", [])["runs"]
+    assert len(rows) == len(plain)
+    changed = [(a, b) for a, b in zip(rows, plain) if a["job"].key != b["job"].key]
+    # only the named heaps change deck (and so bank key); every other heap, the sand's 24,000 one
+    # included, is the very deck it was without the entry
+    assert sorted((a["job"].payload["composition"].get("rubber", 0.0), a["particles"]) for a, _ in changed) == \
+        sorted((e["rubber_fraction"], e["particles"]) for e in named)
+    for a, b in changed:
+        assert job_ranks(a["job"]) == 2 and job_ranks(b["job"]) == 1
+    assert sum(job_ranks(r["job"]) > 1 for r in rows) == len(named)
+    # two workers: the 2-rank heap runs alone, never beside another run; one worker: all in order
+    jobs = [r["job"] for r in rows]
+    alone, shared = split_by_ranks(jobs, 2)
+    assert [j.key for j in alone] == [a["job"].key for a, _ in changed]
+    assert len(alone) + len(shared) == len(jobs)
+    assert split_by_ranks(jobs, 1) == ([], jobs)

@@ -37,3 +37,5 @@ diagnosis:
   size_check_particles: 12000   # the paper's heap size: a discrepancy gone there is finite size, not physics
   size_series: [6000, 12000, 24000]   # finite heap size measured and extrapolated (post.finite_size; 24,000: an extended funnel)
   size_series_seeds: [1]   # one heap at 12,000 and at 24,000 (about 4 and 23 times a 6000 heap), seed 1: the sand heap's 24,000 ran with it; the seed noise is the 6000 replicates'
+  heap_ranks:          # heaps too long for one rank in a run of about three hours; every other heap keeps its deck
+    - {rubber_fraction: 0.5, particles: 24000, ranks: 2}   # about 3.4 core-hours (its 12,000 heap: 2340 s); the sand's 24,000 ran on 1

@@ -94,3 +94,14 @@ properties:
         uniqueItems: true
         items: {type: integer, minimum: 0}
         description: "the seeds of the heaps at each size_series count above the scale's own (whose heaps are the baseline's, with its seeds): the replicates at the scale's size give the seed noise; null - the baseline's seeds at every size"
+      heap_ranks:
+        type: array
+        description: "single heaps run on more ranks than `ranks` (a heap that would outlast a run of a few hours on one): each entry names a composition and a particle count; every other heap keeps `ranks`, so its deck (and its bank key) is unchanged. A heap of more ranks than one runs alone, its ranks taking the workers' places"
+        items:
+          type: object
+          additionalProperties: false
+          required: [rubber_fraction, particles, ranks]
+          properties:
+            rubber_fraction: {type: number, minimum: 0, maximum: 1, description: the heap's rubber volume fraction}
+            particles: {type: integer, minimum: 10, description: the heap's particle count (of the studies' size set)}
+            ranks: {type: integer, minimum: 1, maximum: 2, description: MPI ranks of that heap}
