@@ -179,6 +179,50 @@ def power_summary(runs):
     return pd.DataFrame(summary)
 
 
+#: The rates a DEM power table and an emulated one are compared on.
+COMPARED_SHARES = ("right_cause", "wrong_cause", "false_alarm", "interval_coverage", "all_three")
+
+
+def compare_power(emulated, dem, alpha: float = 0.05):
+    """The DEM power table's rates against the emulator's, per candidate, magnitude and share.
+
+    ``emulated``, ``dem``: power summaries (`power_summary` rows, or ``power_emulator``'s CSV: per
+    ``candidate`` and ``value`` the ``datasets`` and each share of `COMPARED_SHARES`). Matched on
+    (candidate, value); a DEM row without an emulated one is refused. Per share: both counts, rates
+    and Clopper-Pearson 95 % intervals, the two-sided Fisher exact test of equal rates, and the
+    verdict ``differ`` (p < ``alpha``) or ``consistent``. A consistent pair is not shown equal: with
+    5-10 DEM datasets the DEM interval is wide, and ``resolution`` (its half-width) says how large a
+    difference could hide in it (a DataFrame, one row per share).
+    """
+    import pandas as pd
+    from scipy import stats as sps
+
+    def key(frame):
+        return {(str(r["candidate"]), None if r["candidate"] == "none" else round(float(r["value"]), 9)): r
+                for _, r in frame.iterrows()}
+
+    emu = key(emulated)
+    rows = []
+    for k, d in key(dem).items():
+        if k not in emu:
+            raise ValueError(f"the DEM table's {k[0]} at {k[1]} has no emulated row (emulate that magnitude)")
+        e = emu[k]
+        for share in COMPARED_SHARES:
+            if share not in d or pd.isna(d[share]) or share not in e or pd.isna(e[share]):
+                continue
+            nd, ne = int(d["datasets"]), int(e["datasets"])
+            kd, ke = int(round(float(d[share]) * nd)), int(round(float(e[share]) * ne))
+            p = float(sps.fisher_exact([[kd, nd - kd], [ke, ne - ke]])[1])
+            lo, hi = stats_module.clopper_pearson(kd, nd)
+            elo, ehi = stats_module.clopper_pearson(ke, ne)
+            rows.append({"candidate": k[0], "value": k[1], "share": share,
+                         "dem": kd / nd, "dem_low": lo, "dem_high": hi, "dem_datasets": nd,
+                         "emulated": ke / ne, "emulated_low": elo, "emulated_high": ehi, "emulated_datasets": ne,
+                         "fisher_p": p, "verdict": "differ" if p < alpha else "consistent",
+                         "resolution": (hi - lo) / 2})
+    return pd.DataFrame(rows)
+
+
 def plot_power(summary, path: Path, baselines: dict[str, float] | None = None) -> None:
     """The power table as curves: per planted candidate, against the planted magnitude, the share
     naming the right cause, the share with the truth in the interval, and the share meeting all

@@ -39,7 +39,7 @@ from post import cli, config, diagnosis, extensions, finite_size, heap, measured
 from post.diagnosis_plan import (  # noqa: F401
     _measured_core_seconds, heap_cost_class, plan, project_core_seconds, run_planned)
 from post.diagnosis_power import (  # noqa: F401
-    TEST_GAIN, _baselines, compare_designs, plot_design_comparison, plot_power, power, power_summary)
+    TEST_GAIN, _baselines, compare_designs, compare_power, plot_design_comparison, plot_power, power, power_summary)
 from post.diagnosis_report import (  # noqa: F401
     _cond, _short, dropped_proposal_line, evidence_record, plot_candidates, plot_heldout, plot_proposals, plot_residuals,
     plot_surrogates, report)
@@ -558,6 +558,10 @@ def main(argv: list[str] | None = None) -> int:
     cmp.add_argument("--reference", required=True, help="the label compared against")
     cmp.add_argument("--margin", type=float, default=0.10, help="equivalence margin of a share")
     cmp.add_argument("--out", required=True, help="CSV to write (and beside it a figure, .png)")
+    versus = sub.add_parser("compare-power", help="a DEM power table's rates against the emulator's (Fisher exact)")
+    versus.add_argument("--dem", required=True, help="the DEM power run's power.csv")
+    versus.add_argument("--emulated", required=True, help="post.power_emulator's CSV over the same magnitudes")
+    versus.add_argument("--out", required=True, help="CSV to write")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
     table.add_argument("--root", default=".")
@@ -585,6 +589,22 @@ def main(argv: list[str] | None = None) -> int:
             return cli.fail(str(err))
         write_csv(table, Path(args.out))
         plot_design_comparison(by_design, Path(args.out).with_suffix(".png"))
+        print(table.to_string(index=False))
+        return 0
+    if args.command == "compare-power":
+        import pandas as pd
+
+        from post.io import write_csv
+        frames = {}
+        for what, path in (("--dem", args.dem), ("--emulated", args.emulated)):
+            if not Path(path).exists():
+                return cli.fail(f"{what} {path}: no such file")
+            frames[what] = pd.read_csv(path)
+        try:
+            table = compare_power(frames["--emulated"], frames["--dem"])
+        except ValueError as err:
+            return cli.fail(f"{args.dem}: {err}")
+        write_csv(table, Path(args.out))
         print(table.to_string(index=False))
         return 0
     if args.command == "power-table":

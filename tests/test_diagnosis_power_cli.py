@@ -1,6 +1,8 @@
 """The diagnosis's command-line guards: the power command refuses a design that could never name what it
 plants, before any run; a proposed measurement that separates nothing is not recommended."""
 
+import pytest
+
 from post import diagnosis, diagnosis_study
 
 
@@ -61,3 +63,32 @@ def test_the_power_table_counts_what_a_planted_test_asks(tmp_path, capsys):
 def test_the_power_table_needs_a_power_run(tmp_path, capsys):
     assert diagnosis_study.main(["power-table", "--out", str(tmp_path)]) == 2
     assert "power_runs.csv" in capsys.readouterr().err
+
+
+def _summary(rows):
+    import pandas as pd
+
+    return pd.DataFrame(rows, columns=["candidate", "value", "datasets", "right_cause", "false_alarm"])
+
+
+def test_dem_rates_far_from_the_emulators_differ_and_close_ones_are_consistent():
+    from post.diagnosis_power import compare_power
+
+    emulated = _summary([["pp_restitution", 0.5, 1000, 0.947, None], ["none", None, 1000, None, 0.0]])
+    # 1 of 10 DEM datasets named where the emulator names 947 of 1000: Fisher p about 1e-9
+    far = compare_power(emulated, _summary([["pp_restitution", 0.5, 10, 0.1, None], ["none", None, 10, None, 0.0]]))
+    right = far[far["share"] == "right_cause"].iloc[0]
+    assert right["verdict"] == "differ" and right["fisher_p"] < 1e-6
+    assert far[far["share"] == "false_alarm"].iloc[0]["verdict"] == "consistent"
+    # 5 of 5: consistent, and the DEM interval's half-width says how much that resolves
+    close = compare_power(emulated, _summary([["pp_restitution", 0.5, 5, 1.0, None]]))
+    row = close.iloc[0]
+    assert row["verdict"] == "consistent" and row["dem_low"] < 0.5 and 0.2 < row["resolution"] < 0.3
+
+
+def test_a_dem_magnitude_the_emulator_did_not_draw_is_refused():
+    from post.diagnosis_power import compare_power
+
+    emulated = _summary([["pp_restitution", 0.5, 1000, 0.947, None]])
+    with pytest.raises(ValueError, match="pp_restitution at 0.6 has no emulated row"):
+        compare_power(emulated, _summary([["pp_restitution", 0.6, 5, 0.8, None]]))
