@@ -145,6 +145,10 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
             lo, hi = clopper_pearson(count, datasets)
             row.update({k: count / datasets, f"{k}_low": lo, f"{k}_high": hi})
         rows.append(row)
+        # long runs show progress: a line per magnitude as it finishes
+        print(f"[emulator] {len(rows)}/{len(jobs)}: {cand or 'none'}" + (f" = {value:g}" if cand else "")
+              + (f": right cause {right}/{datasets}, all three {passed}" if cand else f": false alarms {named}/{datasets}"),
+              file=sys.stderr, flush=True)
     return rows
 
 
