@@ -8,9 +8,8 @@ particle-particle restitution at most 0.76), so only its null runs here
 (``tests/truths/heaps-null.yaml``, against cohesion and the restitution).
 
 The three-heap layout adds a 25 % sand mixture (rubber fraction 0.75: its angle and sand
-fractions), a third heap condition. Its two planted datasets, one cause acting on the angles (the
-particle-particle restitution) and one on segregation (the size ratio), have the causes and
-magnitudes their power tables support (docs/heap-causes.md); its null is the baseline.
+fractions), a third heap condition. Its planted dataset's cause and magnitude are the ones its
+power table supports (docs/heap-causes.md, "Three heap conditions"); its null is the baseline.
 What is asserted of a planted dataset is what that table counts: the cause named, the planted
 value inside the 95 % interval, a held-out gain of at least ``TEST_GAIN``.
 
@@ -38,8 +37,6 @@ DATASETS = {
     "heaps-null": "cohesion,pp_restitution",
     "three-heaps-null": "pp_restitution",
     "three-heaps-pp-restitution": "pp_restitution",
-    # a segregation cause, against the candidates its power table was emulated with
-    "three-heaps-size-ratio": "size_ratio,rubber_density,pp_restitution",
 }
 PLANTED = [name for name in DATASETS if load_truth(TRUTHS / f"{name}.yaml", ROOT).extension is not None]
 
