@@ -1,7 +1,7 @@
 """Funnel heaps: deck context from the tables, one LIGGGHTS run, and the checks of its outcome.
 
 A heap run fails (`LiggghtsError`) when the funnel never settles, the heap never comes to rest
-within its time limit, particles are left in the funnel, fewer particles than required were
+within its time limit, particles are left in the funnel (it clogged), fewer particles than required were
 inserted, particles are lost, or the time step exceeds the Rayleigh limit. A finished run
 leaves ``final.vtk`` (particles), ``funnel.stl`` and ``snapshots/`` (for ParaView animations)
 and ``heap.json`` (written last: its presence means the run is complete).
@@ -264,7 +264,11 @@ def run_heap(workdir: str | Path, context: dict, geometry: Mapping, min_insert_f
     t_settled, t_open, left = float(settled.group(1)), float(settled.group(2)), int(settled.group(3))
     on_base = int(settled.group(4))
     if left:
-        fail(f"{left} particles left in the funnel")
+        # an arch over the outlet: hoppers clog when the outlet is a few particle diameters wide
+        largest = 2.0 * max(t["radius"] for t in context["templates"])
+        outlet = geometry["outlet_diameter"]
+        fail(f"{left} particles left in the funnel: it clogged (the outlet, {outlet * 1e3:.3g} mm, is "
+             f"{outlet / largest:.2g} times the largest particle's diameter, {largest * 1e3:.3g} mm)")
     if inserted < min_insert_fraction * context["n_particles"]:
         fail(f"only {inserted} of {context['n_particles']} particles fit into the funnel "
              f"(enlarge the funnel or lower the particle count)")

@@ -40,7 +40,8 @@ from post.diagnosis_power import TEST_GAIN, plot_power
 from post.stats import clopper_pearson
 from post.tables import load_table
 
-__all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "power", "main"]
+__all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "seed_sd_from_datasets",
+           "power", "main"]
 
 
 @dataclass(frozen=True)
@@ -96,16 +97,43 @@ def draw_dataset(rng, expected: np.ndarray, seed_cov: np.ndarray, noise: np.ndar
     return runs.mean(axis=0) + rng.normal(0.0, noise), np.sqrt(noise**2 + s2 / replicates)
 
 
-def _seed_cov(e: Emulated) -> np.ndarray:
-    sd = np.array([s.pooled_sd for s in e.surrogates])
+def _seed_cov(e: Emulated, sd: np.ndarray | None = None) -> np.ndarray:
+    sd = np.array([s.pooled_sd for s in e.surrogates]) if sd is None else np.asarray(sd, dtype=float)
     return e.correlation * np.outer(sd, sd)
 
 
+def seed_sd_from_datasets(measured: Sequence[dict], rows: Sequence[dict], noise: Sequence[float],
+                          replicates: int) -> tuple[np.ndarray, int]:
+    """The seed sd (one per measurement of ``rows``) that synthetic datasets of one truth show,
+    pooled over them: each records ``uncertainty = sqrt(noise**2 + s**2 / replicates)``
+    (`draw_dataset`, `synthesize`), so ``s**2 = replicates * (uncertainty**2 - noise**2)``, and the
+    pooled variance is their mean (equal replicates). Returns (sds, degrees of freedom).
+
+    Refused: fewer than two datasets, or a dataset missing one of ``rows``' measurements."""
+    if len(measured) < 2:
+        raise ValueError(f"seed sd from datasets: {len(measured)} given, at least 2 needed")
+    keys = [(r["observable"], json.dumps(r["conditions"], sort_keys=True)) for r in rows]
+    var = np.zeros(len(keys))
+    for data in measured:
+        got = {(m["observable"], json.dumps(m["conditions"], sort_keys=True)): float(m["uncertainty"])
+               for m in data["measurements"]}
+        missing = [k for k in keys if k not in got]
+        if missing:
+            raise ValueError(f"seed sd from datasets: {data.get('dataset')} has no {missing[0][0]} at {missing[0][1]}")
+        u = np.array([got[k] for k in keys])
+        var += replicates * np.clip(u**2 - np.asarray(noise, dtype=float) ** 2, 0.0, None)
+    return np.sqrt(var / len(measured)), len(measured) * (replicates - 1)
+
+
 def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
-          planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0) -> list[dict]:
+          planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0,
+          planted_seed_sd: np.ndarray | None = None) -> list[dict]:
     """Rates of the diagnosis on emulated datasets: per (candidate, magnitude) and the null, the
     counts and shares with Clopper-Pearson 95 % intervals. ``baseline_samples``: the baseline's
-    per-seed values per measurement (its residuals are computed from them, as the workflow does)."""
+    per-seed values per measurement (its residuals are computed from them, as the workflow does).
+    ``planted_seed_sd``: the planted datasets' seed sd per measurement in place of the surrogates'
+    pooled one (`seed_sd_from_datasets`; the correlation kept): a counterfactual for noise that
+    differs at the planted value from the design's pooled noise."""
     rng = np.random.default_rng(seed)
     noise = np.asarray(noise, dtype=float)
     rows = []
@@ -117,7 +145,7 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         right = wrong = named = covered = passed = passed_moved = rejected = 0
         reasons: dict[str, int] = {}
         for _ in range(datasets):
-            y, u = draw_dataset(rng, expected, _seed_cov(ref), noise, replicates)
+            y, u = draw_dataset(rng, expected, _seed_cov(ref, planted_seed_sd if cand else None), noise, replicates)
             base = dg.residuals(y, u, baseline_samples, flag_z=thresholds.flag_z)
             results = [dg.assess_candidate(e.name, e.surrogates, y, u, labels, e.design, thresholds,
                                            correlation=e.correlation) for e in emulators.values()]
@@ -165,6 +193,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--datasets", type=int, default=1000)
     ap.add_argument("--replicates", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed-sd-from", type=Path, nargs="*", default=[], metavar="MEASURED",
+                    help="synthetic datasets of one planted truth: their pooled seed sd replaces the "
+                         "design's for the planted datasets (seed_sd_from_datasets)")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
     d = json.loads(args.diagnosis.read_text())
@@ -185,8 +216,20 @@ def main(argv: list[str] | None = None) -> int:
     n = len(d["seeds"])
     baseline = [samples_with_moments(r["simulated"], r["simulated_sd"], n) for r in rows_m]
     emulators = emulator_from_diagnosis(d)
+    planted_sd = None
+    if args.seed_sd_from:
+        import yaml
+        try:
+            planted_sd, dof = seed_sd_from_datasets([yaml.safe_load(f.read_text()) for f in args.seed_sd_from],
+                                                    rows_m, noise, args.replicates)
+        except ValueError as exc:
+            return cli.fail(str(exc))
+        pooled = np.array([s.pooled_sd for s in next(iter(emulators.values())).surrogates])
+        for r, a, b in zip(rows_m, planted_sd, pooled):
+            print(f"[emulator] seed sd of {r['observable']} {r['conditions']}: {a:.4g} from the datasets "
+                  f"({dof} dof), the design's pooled {b:.4g}", file=sys.stderr)
     rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
-                 args.seed)
+                 args.seed, planted_seed_sd=planted_sd)
     args.out.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame(rows)
     write_csv(table, args.out / "power_emulator.csv")
