@@ -95,3 +95,27 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "moisture=1", "--out",
                     str(tmp_path / "out2")]) == 2
     assert "moisture" in capsys.readouterr().err and not (tmp_path / "out2").exists()
+
+
+def test_the_datasets_seed_sd_is_recovered_from_their_recorded_uncertainties_and_refused_when_short():
+    """Datasets drawn as `draw_dataset` records them: the pooled seed sd comes back from the
+    uncertainties alone, within its sampling error; one dataset, or a missing measurement, is refused."""
+    rng = np.random.default_rng(3)
+    rows = [{"observable": "angle_lab", "conditions": {"rubber_fraction": 0.5}},
+            {"observable": "sand_fraction_inner", "conditions": {"rubber_fraction": 0.5}}]
+    true_sd, noise, n = np.array([1.3, 0.04]), np.array([1.0, 0.02]), 3
+    cov = np.diag(true_sd**2)
+    measured = []
+    for k in range(400):
+        y, u = pe.draw_dataset(rng, np.array([28.0, 0.6]), cov, noise, n)
+        measured.append({"dataset": f"d{k}", "measurements": [{**r, "value": v, "uncertainty": w}
+                                                              for r, v, w in zip(rows, y, u)]})
+    sd, dof = pe.seed_sd_from_datasets(measured, rows, noise, n)
+    assert dof == 800
+    # the pooled variance over 800 degrees of freedom: relative sd of the sd about 1/sqrt(2*800)
+    assert np.allclose(sd, true_sd, rtol=0.08), sd
+    with pytest.raises(ValueError, match="at least 2"):
+        pe.seed_sd_from_datasets(measured[:1], rows, noise, n)
+    short = {"dataset": "short", "measurements": measured[0]["measurements"][:1]}
+    with pytest.raises(ValueError, match="short has no sand_fraction_inner"):
+        pe.seed_sd_from_datasets([measured[1], short], rows, noise, n)
