@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import math
 import os
 import sys
@@ -55,7 +56,7 @@ from post.io import write_json
 from post.liggghts import LiggghtsError
 from post.restitution import restitution_of
 
-__all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize",
+__all__ = ["SYNTHETIC_SEED_BASE", "Setting", "setting_of", "prepare", "execute", "Campaign", "synthesize", "truth_runs",
            "diagnose", "main"]
 
 #: Unit a synthetic measurement is written in, and its factor from the base unit.
@@ -130,20 +131,12 @@ def candidate_design(campaign: Campaign, tables: dict, e: dict, ext: extensions.
 # --------------------------------------------------------------------------- synthesize
 
 
-def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[str], runs: Path, out: Path,
-               workers: int = 1, cached_only: bool = False) -> dict:
-    """A measured-data file from a truth file: the baseline with the planted extension at its value.
-
-    Each measured value is the mean of ``diagnosis.replicates`` simulations (seeds from
-    SYNTHETIC_SEED_BASE + replicates x truth seed) plus Gaussian noise of the instrument's standard
-    uncertainty (decks/diagnosis.yaml ``measurement_noise``); the recorded uncertainty is that of a
-    measured mean of replicates, sqrt(noise**2 + s**2 / n), s the replicates' standard deviation.
-    The truth's value reaches the file only through the values.
-    """
+def _truth_samples(root: Path, scale: str, truth_path: Path, restitution_csvs: list[str], runs: Path,
+                   campaign: Campaign):
+    """A truth file's runs: (truth, heap particles, replicates, wanted measurements as (study,
+    observable, conditions), per setting the replicates' observables), as `synthesize` uses them."""
     truth = measured.load_truth(truth_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
-    table = _diagnosis_table(root)
-    noise = table["measurement_noise"]
     if truth.extension is not None:
         if truth.extension not in exts:
             raise config.TableError(f"{truth_path}: field 'extension': {truth.extension!r} is not a candidate of "
@@ -153,7 +146,7 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
     tables = _at_particles(tables, heap_particles)
     n = tables["scale"]["diagnosis"]["replicates"]
     seeds = [SYNTHETIC_SEED_BASE + n * truth.seed + k for k in range(n)]
-    wanted = []   # (study, observable, conditions, setting)
+    wanted = []   # (study, observable, conditions)
     for name in truth.observables:
         study = next(s for (s, o) in measured.OBSERVABLES if o == name)
         if study == "restitution":
@@ -166,7 +159,23 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
                     continue
                 wanted.append((study, name, {"rubber_fraction": float(f)}))
     settings = sorted({setting_of(s, c) for s, _, c in wanted})
-    samples = _samples(Campaign(workers, cached_only), tables, e, settings, seeds, runs, f"synthesize {truth.dataset}")
+    samples = _samples(campaign, tables, e, settings, seeds, runs, f"synthesize {truth.dataset}")
+    return truth, heap_particles, n, wanted, samples
+
+
+def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[str], runs: Path, out: Path,
+               workers: int = 1, cached_only: bool = False) -> dict:
+    """A measured-data file from a truth file: the baseline with the planted extension at its value.
+
+    Each measured value is the mean of ``diagnosis.replicates`` simulations (seeds from
+    SYNTHETIC_SEED_BASE + replicates x truth seed) plus Gaussian noise of the instrument's standard
+    uncertainty (decks/diagnosis.yaml ``measurement_noise``); the recorded uncertainty is that of a
+    measured mean of replicates, sqrt(noise**2 + s**2 / n), s the replicates' standard deviation.
+    The truth's value reaches the file only through the values.
+    """
+    truth, heap_particles, n, wanted, samples = _truth_samples(root, scale, truth_path, restitution_csvs, runs,
+                                                                Campaign(workers, cached_only))
+    noise = _diagnosis_table(root)["measurement_noise"]
     rng = np.random.default_rng([truth.seed, 7])
     items = []
     for study, name, cond in wanted:
@@ -181,7 +190,7 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
                       "value": round(value * factor, 10), "uncertainty": round(u * factor, 10), "unit": write_unit,
                       "basis": f"synthetic: mean of {n} simulations plus instrument noise sd {sd:g} {unit}"})
     doc = {"dataset": truth.dataset, "source": f"synthetic, planted by {truth_path.name} (scale {scale})",
-           **({"heap_particles": heap_particles} if any(st.kind == "heap" for st in settings) else {}),
+           **({"heap_particles": heap_particles} if any(setting_of(st, c).kind == "heap" for st, _, c in wanted) else {}),
            "measurements": items}
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
@@ -190,6 +199,34 @@ def synthesize(root: Path, scale: str, truth_path: Path, restitution_csvs: list[
     measured.load_measured(tmp, root)   # the file must pass the loader every dataset passes
     os.replace(tmp, out)
     return doc
+
+
+def truth_runs(root: Path, scale: str, truth_paths: list[Path], restitution_csvs: list[str], runs: Path) -> list[dict]:
+    """What the runs of truth files of one truth (the same extension and value, other seeds) show,
+    from the run cache alone: per measurement the runs' mean, the seed sd pooled within datasets
+    (equal replicates: the mean of their variances) with its degrees of freedom, and the run count.
+    The truths' means against a candidate's surrogate at the same value, and their sd against the
+    design's pooled one, are what an emulated power table assumes of them.
+
+    Refused: truths of different extensions or values, or a run missing from the cache."""
+    got: dict[tuple, list[np.ndarray]] = {}
+    planted = set()
+    for path in truth_paths:
+        truth, _, n, wanted, samples = _truth_samples(root, scale, Path(path), restitution_csvs, runs,
+                                                      Campaign(1, cached_only=True))
+        planted.add((truth.extension, truth.value))
+        for study, name, cond in wanted:
+            got.setdefault((name, json.dumps(cond, sort_keys=True)), []).append(
+                np.array([r[name] for r in samples[setting_of(study, cond)]], dtype=float))
+    if len(planted) > 1:
+        raise ValueError(f"truth runs: the truths plant different effects {sorted(planted, key=str)}")
+    rows = []
+    for (name, cond), sets in got.items():
+        var = [v.var(ddof=1) for v in sets if len(v) > 1]
+        rows.append({"observable": name, "conditions": cond, "mean": float(np.mean(np.concatenate(sets))),
+                     "seed_sd": float(np.sqrt(np.mean(var))) if var else None,
+                     "dof": int(sum(len(v) - 1 for v in sets)), "runs": int(sum(len(v) for v in sets))})
+    return rows
 
 
 # --------------------------------------------------------------------------- diagnose
@@ -562,6 +599,13 @@ def main(argv: list[str] | None = None) -> int:
     versus.add_argument("--dem", required=True, help="the DEM power run's power.csv")
     versus.add_argument("--emulated", required=True, help="post.power_emulator's CSV over the same magnitudes")
     versus.add_argument("--out", required=True, help="CSV to write")
+    tr = sub.add_parser("truth-runs", help="the runs of truth files of one truth: per measurement mean and seed sd")
+    tr.add_argument("--root", default=".")
+    tr.add_argument("--scale", default="default")
+    tr.add_argument("--restitution", nargs="+", required=True, help="restitution calibration CSVs")
+    tr.add_argument("--runs", required=True, help="run cache directory")
+    tr.add_argument("--truth", nargs="+", required=True, help="truth files (one extension and value)")
+    tr.add_argument("--out", required=True, help="CSV to write")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
     table.add_argument("--root", default=".")
@@ -606,6 +650,18 @@ def main(argv: list[str] | None = None) -> int:
             return cli.fail(f"{args.dem}: {err}")
         write_csv(table, Path(args.out))
         print(table.to_string(index=False))
+        return 0
+    if args.command == "truth-runs":
+        import pandas as pd
+
+        from post.io import write_csv
+        try:
+            rows = truth_runs(Path(args.root), args.scale, [Path(t) for t in args.truth], args.restitution,
+                              Path(args.runs))
+        except (ValueError, MissingRuns, config.TableError) as err:
+            return cli.fail(str(err))
+        write_csv(pd.DataFrame(rows), Path(args.out))
+        print(pd.DataFrame(rows).to_string(index=False))
         return 0
     if args.command == "power-table":
         import pandas as pd

@@ -127,13 +127,16 @@ def seed_sd_from_datasets(measured: Sequence[dict], rows: Sequence[dict], noise:
 
 def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
           planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0,
-          planted_seed_sd: np.ndarray | None = None) -> list[dict]:
+          planted_seed_sd: np.ndarray | None = None, planted_expected: np.ndarray | None = None) -> list[dict]:
     """Rates of the diagnosis on emulated datasets: per (candidate, magnitude) and the null, the
     counts and shares with Clopper-Pearson 95 % intervals. ``baseline_samples``: the baseline's
     per-seed values per measurement (its residuals are computed from them, as the workflow does).
     ``planted_seed_sd``: the planted datasets' seed sd per measurement in place of the surrogates'
     pooled one (`seed_sd_from_datasets`; the correlation kept): a counterfactual for noise that
-    differs at the planted value from the design's pooled noise."""
+    differs at the planted value from the design's pooled noise. ``planted_expected``: the planted
+    datasets' expected values per measurement in place of the surrogates' prediction (the DEM
+    truths' run means, `post.diagnosis_study.truth_runs`): a counterfactual for a surrogate that
+    misses the simulation at the planted value. Both apply to every planted magnitude: plant one."""
     rng = np.random.default_rng(seed)
     noise = np.asarray(noise, dtype=float)
     rows = []
@@ -142,6 +145,8 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
         ref = emulators[cand] if cand else next(iter(emulators.values()))
         expected = (np.array([s.predict([value])[0][0] for s in ref.surrogates]) if cand else
                     np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
+        if cand and planted_expected is not None:
+            expected = np.asarray(planted_expected, dtype=float)
         right = wrong = named = covered = passed = passed_moved = rejected = 0
         reasons: dict[str, int] = {}
         for _ in range(datasets):
@@ -196,6 +201,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed-sd-from", type=Path, nargs="*", default=[], metavar="MEASURED",
                     help="synthetic datasets of one planted truth: their pooled seed sd replaces the "
                          "design's for the planted datasets (seed_sd_from_datasets)")
+    ap.add_argument("--planted-mean-from", type=Path, default=None, metavar="CSV",
+                    help="a truth-runs CSV (python -m post.diagnosis_study truth-runs): its means are the "
+                         "planted datasets' expected values instead of the surrogate's")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
     d = json.loads(args.diagnosis.read_text())
@@ -228,8 +236,21 @@ def main(argv: list[str] | None = None) -> int:
         for r, a, b in zip(rows_m, planted_sd, pooled):
             print(f"[emulator] seed sd of {r['observable']} {r['conditions']}: {a:.4g} from the datasets "
                   f"({dof} dof), the design's pooled {b:.4g}", file=sys.stderr)
+    planted_mean = None
+    if args.planted_mean_from:
+        import pandas as pd
+        if sum(len(v) for v in planted.values()) != 1:
+            return cli.fail("--planted-mean-from: plant exactly one magnitude (the truths' runs are of one value)")
+        runs_table = pd.read_csv(args.planted_mean_from)
+        means = {(r.observable, json.dumps(json.loads(r.conditions), sort_keys=True)): float(r.mean)
+                 for r in runs_table.itertuples()}
+        keys = [(r["observable"], json.dumps(r["conditions"], sort_keys=True)) for r in rows_m]
+        missing = [k for k in keys if k not in means]
+        if missing:
+            return cli.fail(f"{args.planted_mean_from}: no mean of {missing[0][0]} at {missing[0][1]}")
+        planted_mean = np.array([means[k] for k in keys])
     rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
-                 args.seed, planted_seed_sd=planted_sd)
+                 args.seed, planted_seed_sd=planted_sd, planted_expected=planted_mean)
     args.out.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame(rows)
     write_csv(table, args.out / "power_emulator.csv")

@@ -146,9 +146,10 @@ def test_no_dataset_of_the_planted_segregation_cause_names_another_cause(heap_ca
         assert d["n_dem_runs"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="measured: 0 of the 5 DEM datasets meet all three (the emulator's "
-                   "rate 0.882 assumed the design's pooled seed noise; the datasets' is up to twice it): "
-                   "docs/heap-causes.md, 'The five DEM datasets'")
+@pytest.mark.xfail(strict=True, reason="measured: 0 of the 5 DEM datasets meet all three; the emulated 0.882 "
+                   "assumed the design's pooled seed noise (the datasets' is up to twice it) and a sand-heap "
+                   "surrogate bent by a seed subset (0.438 with both corrected): docs/heap-causes.md, "
+                   "'The five DEM datasets'")
 def test_the_planted_segregation_cause_is_found_at_its_rate_and_nothing_else_is_named(heap_causes):
     """The size ratio's five datasets: no dataset names another cause, and at least
     SET_MIN_ALL_THREE of five meet all three conditions (the criterion fixed before they ran)."""
@@ -180,3 +181,31 @@ def test_a_dataset_whose_heap_clogs_the_funnel_is_refused_and_leaves_no_measurem
     assert len(record["simulated"]) == 1, record["simulated"]
     assert "left in the funnel: it clogged" in record["log"], record["log"][-2000:]
     assert not record["measured"].exists()
+
+
+def test_the_truths_runs_show_the_seed_noise_their_measured_files_record(heap_causes):
+    """`truth_runs` pools the made datasets' runs from the bank; its within-dataset seed sd is the
+    one `seed_sd_from_datasets` recovers from the measured files' uncertainties (two routes, one
+    quantity); truths planting different effects are refused."""
+    import numpy as np
+
+    from post import diagnosis_study, power_emulator
+    from post.tables import load_table
+
+    work, out = heap_causes
+    made = [n for n in SIZE_RATIO_SET if n not in CLOGGED]
+    calib = work / "results" / "restitution" / "calibration"
+    csvs = [str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv")]
+    runs = work / "results" / "diagnosis" / "runs"
+    rows = diagnosis_study.truth_runs(work, "default", [TRUTHS / f"{n}.yaml" for n in made], csvs, runs)
+    assert {r["runs"] for r in rows} == {3 * len(made)}
+    noise_table = load_table(work / "decks" / "diagnosis.yaml", "diagnosis")["measurement_noise"]
+    noise = [noise_table[r["observable"]] for r in rows]
+    as_rows = [{"observable": r["observable"], "conditions": json.loads(r["conditions"])} for r in rows]
+    sd, dof = power_emulator.seed_sd_from_datasets([out[n][1] for n in made], as_rows, noise, 3)
+    assert dof == rows[0]["dof"]
+    # the measured files round their uncertainties to 10 digits
+    assert np.allclose(sd, [r["seed_sd"] for r in rows], rtol=1e-6)
+    with pytest.raises(ValueError, match="different effects"):
+        diagnosis_study.truth_runs(work, "default", [TRUTHS / f"{made[0]}.yaml", TRUTHS / "three-heaps-null.yaml"],
+                                   csvs, runs)
