@@ -95,6 +95,23 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "moisture=1", "--out",
                     str(tmp_path / "out2")]) == 2
     assert "moisture" in capsys.readouterr().err and not (tmp_path / "out2").exists()
+    # --planted-mean-from: the planted datasets drawn about these means, not the surrogate's; the
+    # baseline's means remove the planted effect, so the cause is found no more than the null's
+    rows_m = d["baseline"]["measurements"]
+    means = pd.DataFrame({"observable": [r["observable"] for r in rows_m],
+                          "conditions": [json.dumps(r["conditions"]) for r in rows_m],
+                          "mean": [r["simulated"] for r in rows_m]})
+    means.to_csv(tmp_path / "means.csv", index=False)
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--datasets", "30",
+                    "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out3")]) == 0
+    removed = pd.read_csv(tmp_path / "out3" / "power_emulator.csv")
+    assert removed["right_cause"].iloc[0] <= 0.2 < table["right_cause"].iloc[0]
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0,2.0",
+                    "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out4")]) == 2
+    means.iloc[1:].to_csv(tmp_path / "short.csv", index=False)
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0",
+                    "--planted-mean-from", str(tmp_path / "short.csv"), "--out", str(tmp_path / "out5")]) == 2
+    assert "no mean of rebound_height" in capsys.readouterr().err
 
 
 def test_the_datasets_seed_sd_is_recovered_from_their_recorded_uncertainties_and_refused_when_short():
