@@ -41,7 +41,7 @@ DATASETS = {
     "three-heaps-pp-restitution": "pp_restitution",
 }
 # The segregation cause: five DEM datasets of the size ratio at 1.6 (seeds 0-4), scored by their
-# rate (docs/heap-causes.md, "The size ratio"): at the emulated all-three rate 0.882 one dataset in
+# rate (docs/size-ratio.md): at the emulated all-three rate 0.882 one dataset in
 # eight misses one condition, so a single dataset is no test; at least SET_MIN_ALL_THREE of five
 # meeting all three passes with probability 0.986, fixed before any of them was run.
 SIZE_RATIO_SET = {f"three-heaps-size-ratio-seed{seed}": "size_ratio,rubber_density,pp_restitution"
@@ -148,7 +148,7 @@ def test_no_dataset_of_the_planted_segregation_cause_names_another_cause(heap_ca
 
 @pytest.mark.xfail(strict=True, reason="measured: 0 of the 5 DEM datasets meet all three; the emulated 0.882 "
                    "assumed the design's pooled seed noise (the datasets' is up to twice it) and a sand-heap "
-                   "surrogate bent by a seed subset (0.438 with both corrected): docs/heap-causes.md, "
+                   "surrogate bent by a seed subset (0.438 with both corrected): docs/size-ratio.md, "
                    "'The five DEM datasets'")
 def test_the_planted_segregation_cause_is_found_at_its_rate_and_nothing_else_is_named(heap_causes):
     """The size ratio's five datasets: no dataset names another cause, and at least
