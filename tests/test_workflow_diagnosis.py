@@ -158,7 +158,9 @@ def test_nothing_planted_names_nothing(diagnosed):
 
 def test_the_second_dataset_runs_no_new_design_simulations(diagnosed):
     _, (planted, _, _), (null, _, _) = diagnosed
-    assert planted["n_dem_runs"] > 50        # baseline and every candidate's design
+    # the first ran what the bank does not hold (its smoke heaps; a drop has no particle count, so
+    # the drops of the default scale's banked designs serve here too)
+    assert planted["n_dem_runs"] > 0
     assert null["n_dem_runs"] == 0           # the same conditions: every run is in the cache
 
 
