@@ -161,7 +161,7 @@ def test_the_second_dataset_runs_no_new_design_simulations(diagnosed):
     # The first runs what neither the run cache nor the bank holds: a drop has no particle count,
     # so the default scale's banked drop designs serve the smoke diagnosis, and since the rubber
     # density's drops were banked that is every run (0). The second never runs anything.
-    assert planted["n_dem_runs"] >= 0 and null["n_dem_runs"] == 0
+    assert null["n_dem_runs"] == 0
 
 
 def test_the_truth_reaches_the_diagnosis_only_through_the_measurements(diagnosed):
