@@ -157,7 +157,7 @@ def test_nothing_planted_names_nothing(diagnosed):
 
 
 def test_the_second_dataset_runs_no_new_design_simulations(diagnosed):
-    _, (planted, _, _), (null, _, _) = diagnosed
+    _, _, (null, _, _) = diagnosed
     # The first runs what neither the run cache nor the bank holds: a drop has no particle count,
     # so the default scale's banked drop designs serve the smoke diagnosis, and since the rubber
     # density's drops were banked that is every run (0). The second never runs anything.
