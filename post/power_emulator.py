@@ -136,7 +136,8 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
     differs at the planted value from the design's pooled noise. ``planted_expected``: the planted
     datasets' expected values per measurement in place of the surrogates' prediction (the DEM
     truths' run means, `post.diagnosis_study.truth_runs`): a counterfactual for a surrogate that
-    misses the simulation at the planted value. Both apply to every planted magnitude: plant one."""
+    misses the simulation at the planted value. Both apply to every planted magnitude; the means
+    are of one value, so the command refuses ``--planted-mean-from`` with more than one."""
     rng = np.random.default_rng(seed)
     noise = np.asarray(noise, dtype=float)
     rows = []
