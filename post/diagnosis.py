@@ -38,7 +38,9 @@ uncertainties are those of `post.measured.Measurement` (``value_si``, ``uncertai
      standard error, and intervals use Student t with N - p degrees of freedom. At least
      (number of coefficients + 1) design points and one replicated point are required, so that
      the lack of fit of the polynomial is tested (``lack_of_fit_p``, an F test of the point means'
-     scatter about it against the within-point spread).
+     scatter about it against the within-point spread). A quantity whose deck the candidate does
+     not change (`post.diagnosis_study.unchanged_settings`) has the baseline's constant instead
+     (`constant_surrogate`): its spaced points repeat the baseline's runs.
    * Likelihood (`likelihood`, `Likelihood`): measurement i at parameter x is y_i = f_i(x) + e_i + d_i,
      e ~ N(0, U + S(x)) with U = diag(u**2) and S(x) the surrogates' prediction covariance (their
      standard errors, correlated where two quantities are read off the same heaps: the pooled
@@ -122,7 +124,7 @@ __all__ = [
     "NOT_PREDICTED", "RULES", "size_artefact", "likelihood", "Likelihood", "moves", "verdict_of",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
-    "Design", "design_points", "Surrogate", "fit_surrogate", "PooledCorrelation", "pooled_correlation",
+    "Design", "design_points", "Surrogate", "fit_surrogate", "constant_surrogate", "PooledCorrelation", "pooled_correlation",
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
     "predictive", "Heldout", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
@@ -461,6 +463,37 @@ def fit_surrogate(x_design, samples_per_point: Sequence, *, degree: int = 2, log
     return Surrogate(x_design=x, point_means=means, point_n=n, degree=degree, log_x=log_x, center=float(center),
                      scale=float(scale), coefficients=beta, covariance=covariance,
                      pooled_sd=math.sqrt(residual_var), dof=dof, lack_of_fit_p=lof_p)
+
+
+def constant_surrogate(x_design, values, *, log_x: bool = False) -> Surrogate:
+    """The surrogate of a measured quantity that a candidate leaves unchanged: its runs' decks are
+    the same at every design point (`post.diagnosis_study.unchanged_settings`), so the spaced points
+    repeat runs of the baseline and hold no information about x.
+
+    ``x_design``: (J,) the design's points (kept, so predictions span the same range);
+    ``values``: the baseline's per-seed values, every distinct run once. A polynomial through the
+    repeated runs would bend through the seed subset the spaced points happen to hold and count
+    their degrees of freedom twice; this is the constant mean, standard error s / sqrt(n), the seed
+    sd s with n - 1 degrees of freedom, an effect of exactly zero at every x and no lack of fit to
+    test (NaN). Refuses fewer than two values (no seed spread), NaN and a zero spread, as
+    `fit_surrogate` does.
+    """
+    x = np.asarray(x_design, dtype=float)
+    v = np.asarray(values, dtype=float).ravel()
+    if len(v) < 2:
+        raise ValueError(f"an unchanged quantity needs at least two baseline seeds for its seed spread, got {len(v)}")
+    if not np.isfinite(v).all():
+        raise ValueError("the baseline's values contain NaN or inf")
+    if log_x and (x <= 0).any():
+        raise ValueError("a surrogate in log x needs positive design points")
+    sd = float(v.std(ddof=1))
+    if sd <= 1e-12 * max(1.0, float(np.abs(v).max())):
+        raise ValueError("the baseline's seeds agree exactly: no seed-to-seed spread")
+    u = np.log(x) if log_x else x
+    center, scale = (u.max() + u.min()) / 2, max((u.max() - u.min()) / 2, 1e-300)
+    return Surrogate(x_design=x, point_means=np.array([v.mean()]), point_n=np.array([len(v)]), degree=0,
+                     log_x=log_x, center=float(center), scale=float(scale), coefficients=np.array([v.mean()]),
+                     covariance=np.array([[sd**2 / len(v)]]), pooled_sd=sd, dof=len(v) - 1, lack_of_fit_p=math.nan)
 
 
 @dataclass(frozen=True)

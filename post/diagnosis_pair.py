@@ -31,8 +31,9 @@ from scipy import stats
 from post import cli, config, diagnosis, extensions, measured
 from post.diagnosis_report import dropped_proposal_line
 from post.diagnosis_runs import Campaign, MissingRuns, _samples, observable_values
-from post.diagnosis_study import (_diagnosis_table, _num, _setup, candidate_design, measured_arrays, point_groups,
-                                  proposal_failures, proposal_items, select_candidates)
+from post.diagnosis_study import (_diagnosis_table, _num, _setup, candidate_design, design_surrogates, measured_arrays,
+                                  point_groups, proposal_failures, proposal_items, select_candidates,
+                                  unchanged_settings)
 from post.io import write_json
 from post.plotting import pyplot
 
@@ -68,17 +69,15 @@ def fit_pair_to_data(root: Path, scale: str, measured_path: Path, restitution_cs
     for name in names:
         design, point_samples = candidate_design(campaign, tables, e, exts[name], settings, seeds, heap_seeds, runs,
                                                  proposals=proposals)
-        surrogates = [diagnosis.fit_surrogate(design.points,
-                                              [observable_values(ps, s, m.observable) for ps in point_samples],
-                                              log_x=design.log) for s, m in zip(settings_of, ms)]
+        unchanged = unchanged_settings(tables, e, exts[name], design, list(settings) + list(proposals), seeds[0], runs)
+        surrogates = design_surrogates(design, point_samples, [(s, m.observable) for s, m in zip(settings_of, ms)],
+                                       unchanged)
         fits[name] = (design, surrogates)
         alone[name] = diagnosis.assess_candidate(name, surrogates, y, u, labels, design, thresholds)
         failed = proposal_failures(design, point_samples, proposals)
         dropped += [{"setting": s.label, "candidate": name, **why} for s, why in failed.items()]
-        new_surrogates[name] = [None if s in failed else
-                                diagnosis.fit_surrogate(design.points,
-                                                        [observable_values(ps, s, o) for ps in point_samples],
-                                                        log_x=design.log) for s, o in prop_items]
+        new_surrogates[name] = [None if s in failed else design_surrogates(design, point_samples, [(s, o)], unchanged)[0]
+                                for s, o in prop_items]
     (design_a, sur_a), (design_b, sur_b) = fits[names[0]], fits[names[1]]
     pair = diagnosis.fit_pair(names, sur_a, design_a, sur_b, design_b, y, u, labels,
                               confidence=thresholds.confidence)

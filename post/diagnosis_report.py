@@ -70,7 +70,10 @@ def evidence_record(r, verdict, candidate: dict, design_note: str, chi2_fitted: 
             # over the moved measurements only: reported, read by no naming rule
             "heldout_gain_moved": _finite(held.gain_moved),
             "design": design.describe() + design_note,
-            "lack_of_fit_p_min": min(s.lack_of_fit_p for s in candidate["surrogates"]),
+            "lack_of_fit_p_min": min((s.lack_of_fit_p for s in candidate["surrogates"] if math.isfinite(s.lack_of_fit_p)),
+                                     default=None),
+            # measurements (0-based rows) whose decks the candidate leaves unchanged: constant surrogates
+            "unchanged": list(candidate["unchanged"]),
             # in-sample, at the fitted value: how much of the baseline's misfit the candidate can
             # remove at all (the held-out gain says whether it predicts)
             "chi2_fitted": chi2_fitted,

@@ -128,6 +128,43 @@ def candidate_design(campaign: Campaign, tables: dict, e: dict, ext: extensions.
     return design, point_samples
 
 
+def unchanged_settings(tables: dict, e: dict, ext: extensions.Extension, design: diagnosis.Design,
+                       settings, seed: int, runs: Path) -> set:
+    """The settings whose deck ``ext`` leaves as it is at every design point: the job key (the
+    SHA-256 of the rendered deck, `prepare`) at each point equals the one at the baseline value, for
+    ``seed``. Such a setting's spaced points repeat the baseline's runs (the sand heap under the
+    size ratio), so its surrogate is the baseline's constant (`design_surrogates`)."""
+    at_baseline = extensions.apply(tables, ext, design.baseline)
+    keys = {s: prepare(at_baseline, e, s, seed, runs).key for s in settings}
+    same = set(settings)
+    for x in design.points:
+        at = extensions.apply(tables, ext, x)
+        same = {s for s in same if prepare(at, e, s, seed, runs).key == keys[s]}
+    return same
+
+
+def design_surrogates(design: diagnosis.Design, point_samples: list[dict], items, unchanged: set) -> list:
+    """One surrogate per (setting, observable) of ``items``: `post.diagnosis.fit_surrogate` over the
+    design's points, or, for a setting in ``unchanged``, `post.diagnosis.constant_surrogate` of the
+    baseline point's runs (every distinct run once)."""
+    j0 = int(np.argmin(np.abs(design.points - design.baseline)))
+    out = []
+    for s, o in items:
+        values = [observable_values(ps, s, o) for ps in point_samples]
+        out.append(diagnosis.constant_surrogate(design.points, values[j0], log_x=design.log) if s in unchanged
+                   else diagnosis.fit_surrogate(design.points, values, log_x=design.log))
+    return out
+
+
+def distinct_design_values(design: diagnosis.Design, design_values: list, settings_of, unchanged: set) -> list:
+    """``design_values`` (per measurement, per point: the runs' values) with an unchanged setting's
+    repeated runs left out (empty at every point but the baseline), so that `pooled_correlation`
+    counts each run once."""
+    j0 = int(np.argmin(np.abs(design.points - design.baseline)))
+    return [[v if (s not in unchanged or j == j0) else np.array([]) for j, v in enumerate(values)]
+            for s, values in zip(settings_of, design_values)]
+
+
 # --------------------------------------------------------------------------- synthesize
 
 
@@ -327,20 +364,23 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                                  proposals=proposals)
         design_values = [[observable_values(ps, s, m.observable) for ps in point_samples]
                          for s, m in zip(settings_of, ms)]
-        surrogates = [diagnosis.fit_surrogate(design.points, values, log_x=design.log) for values in design_values]
-        correlation = diagnosis.pooled_correlation(design.points, design_values, surrogates, labels)
+        # a setting the candidate leaves unchanged: its surrogate is the baseline's constant
+        unchanged = unchanged_settings(tables, e, ext, design, list(settings) + list(proposals), seeds[0], runs)
+        surrogates = design_surrogates(design, point_samples, [(s, m.observable) for s, m in zip(settings_of, ms)],
+                                       unchanged)
+        correlation = diagnosis.pooled_correlation(
+            design.points, distinct_design_values(design, design_values, settings_of, unchanged), surrogates, labels)
         results.append(diagnosis.assess_candidate(name, surrogates, y_fit, u_fit, labels, design, thresholds,
                                                   correlation=correlation.matrix))
         failed = proposal_failures(design, point_samples, proposals)
         for s, why in failed.items():
             dropped.append({"setting": s.label, "candidate": name, **why})
         # a proposal whose runs failed at some design point has no surrogate for this candidate
-        prop_sur = [None if s in failed else
-                    diagnosis.fit_surrogate(design.points, [observable_values(ps, s, o) for ps in point_samples],
-                                            log_x=design.log)
+        prop_sur = [None if s in failed else design_surrogates(design, point_samples, [(s, o)], unchanged)[0]
                     for s, o in prop_items]
         per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
-                               "design_values": design_values, "correlation": correlation}
+                               "design_values": design_values, "correlation": correlation,
+                               "unchanged": [i for i, s in enumerate(settings_of) if s in unchanged]}
     # the baseline's chi-square, jointly: its heaps' observables share their seed noise (the mean of
     # the candidates' pooled correlations; independent when no candidate ran)
     joint = (np.mean([c["correlation"].matrix for c in per_candidate.values()], axis=0) if per_candidate else None)

@@ -70,7 +70,9 @@ def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None =
     """Each candidate of a diagnosis.json as an `Emulated`: surrogates refitted to its design
     means and sds (`samples_with_moments`; ``counts`` per candidate, per measurement, per point:
     the runs' counts, by default the diagnosis's baseline seeds at the baseline and its
-    design_heap_seeds for a heap elsewhere), and its stored seed correlation."""
+    design_heap_seeds for a heap elsewhere), a measurement the candidate leaves ``unchanged`` the
+    baseline point's constant (`post.diagnosis.constant_surrogate`, as the diagnosis fits it), and
+    its stored seed correlation. Refuses a diagnosis without ``unchanged`` (older than that rule)."""
     seeds = len(d["seeds"])
     heap_seeds = d["design_heap_seeds"]
     out = {}
@@ -79,13 +81,22 @@ def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None =
         points = np.array(ev["design_points"])
         design = dg.Design(points=points, low=float(points.min()), high=float(points.max()),
                            baseline=float(ev["baseline_value"]), log=bool(ev["design_log"]))
+        if "unchanged" not in ev:
+            raise ValueError(f"candidate {name}: no 'unchanged' measurements recorded (a diagnosis older than "
+                             "the constant surrogates): diagnose again")
+        unchanged = set(ev["unchanged"])
+        j0 = int(np.argmin(np.abs(points - design.baseline)))
         sur = []
         for i, (means, sds) in enumerate(zip(ev["design_means"], ev["design_sds"])):
             heap = rows[i]["study"] != "restitution"
             n = (counts[name][i] if counts else
                  [seeds if abs(x - design.baseline) < 1e-12 or not heap else heap_seeds for x in points])
-            sur.append(dg.fit_surrogate(points, [samples_with_moments(m, s, k) for m, s, k in zip(means, sds, n)],
-                                        log_x=design.log))
+            if i in unchanged:
+                sur.append(dg.constant_surrogate(points, samples_with_moments(means[j0], sds[j0], n[j0]),
+                                                 log_x=design.log))
+            else:
+                sur.append(dg.fit_surrogate(points, [samples_with_moments(m, s, k) for m, s, k in zip(means, sds, n)],
+                                            log_x=design.log))
         out[name] = Emulated(name, sur, design, np.array(ev["correlation_matrix"]))
     return out
 
@@ -224,7 +235,10 @@ def main(argv: list[str] | None = None) -> int:
     labels = [json.dumps(r["conditions"], sort_keys=True) for r in rows_m]
     n = len(d["seeds"])
     baseline = [samples_with_moments(r["simulated"], r["simulated_sd"], n) for r in rows_m]
-    emulators = emulator_from_diagnosis(d)
+    try:
+        emulators = emulator_from_diagnosis(d)
+    except ValueError as exc:
+        return cli.fail(f"{args.diagnosis}: {exc}")
     planted_sd = None
     if args.seed_sd_from:
         import yaml

@@ -269,6 +269,37 @@ def test_log_surrogate_follows_a_response_linear_in_log_x():
     assert (low < np.log10([30.0, 3000.0])).all() and (np.log10([30.0, 3000.0]) < high).all()
 
 
+def test_a_quadratic_through_repeated_baseline_runs_bends_and_the_constant_surrogate_does_not():
+    """A quantity the candidate leaves unchanged (the sand heap under the size ratio, with the
+    default design and the bank's sand angles, deg): the spaced points repeat the baseline's heap
+    seeds 0 and 1, the baseline holds seeds 0-2. The quadratic bends through the third seed, which
+    only the baseline point holds, and counts the repeated runs' degrees of freedom again; the
+    constant surrogate is the baseline's mean at every x, effect zero, n - 1 degrees of freedom."""
+    seeds = np.array([25.31, 25.19, 23.63])
+    d = dg.design_points(0.6, 1.6, 4, include=1.0)
+    at_baseline = np.isclose(d.points, d.baseline)
+    quadratic = dg.fit_surrogate(d.points, [seeds if b else seeds[:2] for b in at_baseline])
+    constant = dg.constant_surrogate(d.points, seeds)
+    # at the range's end the quadratic predicts the two repeated seeds' mean, not the three's
+    end = quadratic.predict([1.6])[0][0]
+    assert abs(end - seeds[:2].mean()) < abs(end - seeds.mean()) / 5
+    assert quadratic.effect([1.6], d.baseline)[0][0] > 0.25      # an effect made of the seed subset alone
+    assert quadratic.dof == 8 and constant.dof == 2
+    mean, se = constant.predict(d.points)
+    assert mean == pytest.approx(np.full(len(d.points), seeds.mean()))
+    assert se == pytest.approx(np.full(len(d.points), seeds.std(ddof=1) / np.sqrt(3)))
+    assert constant.pooled_sd == pytest.approx(seeds.std(ddof=1))
+    effect, effect_se = constant.effect([0.6, 1.6], d.baseline)
+    assert (effect == 0).all() and (effect_se == 0).all()
+    assert np.isnan(constant.lack_of_fit_p)
+    with pytest.raises(ValueError, match="at least two baseline seeds"):
+        dg.constant_surrogate(d.points, [25.0])
+    with pytest.raises(ValueError, match="NaN"):
+        dg.constant_surrogate(d.points, [25.0, np.nan])
+    with pytest.raises(ValueError, match="no seed-to-seed spread"):
+        dg.constant_surrogate(d.points, [25.0, 25.0, 25.0])
+
+
 def test_held_out_by_condition_takes_every_observable_of_the_condition():
     mask = dg.held_in_by_condition([c for _, c in QUANTITIES], [0.9])
     assert [q for q, keep in zip(QUANTITIES, mask) if not keep] == [("angle", 0.9), ("Cs", 0.9)]

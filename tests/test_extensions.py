@@ -51,6 +51,27 @@ def test_every_candidate_at_its_baseline_renders_the_studies_decks(tables, exts,
         assert prepare(changed, E, setting, 1, tmp_path).key == prepare(tables, E, setting, 1, tmp_path).key
 
 
+def test_the_settings_a_candidate_leaves_unchanged_are_told_by_their_decks(tables, exts, tmp_path):
+    """`unchanged_settings` compares rendered decks: the size ratio scales the rubber only, so the
+    sand heap and both drops keep their decks at every design point, and a mixture heap does not;
+    the particle-particle restitution changes every heap and neither drop."""
+    from post import diagnosis
+    from post.diagnosis_study import unchanged_settings
+
+    sand, mix, rubber = (Setting("heap", rubber_fraction=f) for f in (0.0, 0.5, 1.0))
+    drops = [Setting("drop", material=m, drop_height_mm=340.0) for m in ("sand", "rubber")]
+    everything = [sand, mix, rubber, *drops]
+
+    def unchanged(name):
+        ext = exts[name]
+        design = diagnosis.design_points(ext.low, ext.high, 4, include=ext.baseline)
+        return unchanged_settings(tables, E, ext, design, everything, 0, tmp_path)
+
+    assert unchanged("size_ratio") == {sand, *drops}
+    assert unchanged("pp_restitution") == set(drops)
+    assert unchanged("speed_dependent_restitution") == set()
+
+
 @pytest.mark.parametrize("name", sorted(measured.CANDIDATES))
 def test_every_candidate_away_from_its_baseline_changes_a_mixture_heap(tables, exts, name, tmp_path):
     ext = exts[name]

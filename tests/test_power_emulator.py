@@ -74,7 +74,7 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
             "design_points": cand.design.points.tolist(), "baseline_value": cand.design.baseline, "design_log": False,
             "design_means": [[float(np.mean(v)) for v in runs[i]] for i in range(5)],
             "design_sds": [[float(np.std(v, ddof=1)) if len(v) > 1 else None for v in runs[i]] for i in range(5)],
-            "correlation_matrix": emu.correlation.tolist()}
+            "correlation_matrix": emu.correlation.tolist(), "unchanged": []}
     d = {"seeds": [0, 1, 2], "design_heap_seeds": 2, "evidence": evidence,
          "baseline": {"measurements": [
              {"study": s, "observable": o, "conditions": c, "simulated": float(baseline_runs[:, i].mean()),
@@ -112,6 +112,19 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0",
                     "--planted-mean-from", str(tmp_path / "short.csv"), "--out", str(tmp_path / "out5")]) == 2
     assert "no mean of rebound_height" in capsys.readouterr().err
+    # the measurements a candidate leaves unchanged are the baseline point's constant, as diagnosed;
+    # a diagnosis without that record is refused, not read as "every measurement changes"
+    d["evidence"]["heap_cause"]["unchanged"] = [0, 1]
+    emulated = pe.emulator_from_diagnosis(d)["heap_cause"]
+    assert [s.degree for s in emulated.surrogates] == [0, 0, 2, 2, 2]
+    ev = d["evidence"]["heap_cause"]
+    at_baseline = int(np.argmin(np.abs(np.array(ev["design_points"]) - ev["baseline_value"])))
+    assert emulated.surrogates[0].predict(ev["design_points"])[0] == pytest.approx(ev["design_means"][0][at_baseline])
+    del d["evidence"]["heap_cause"]["unchanged"]
+    path.write_text(json.dumps(d))
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--datasets", "3",
+                    "--out", str(tmp_path / "out6")]) == 2
+    assert "older than the constant surrogates" in capsys.readouterr().err
 
 
 def test_the_datasets_seed_sd_is_recovered_from_their_recorded_uncertainties_and_refused_when_short():
