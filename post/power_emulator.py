@@ -213,6 +213,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed-sd-from", type=Path, nargs="*", default=[], metavar="MEASURED",
                     help="synthetic datasets of one planted truth: their pooled seed sd replaces the "
                          "design's for the planted datasets (seed_sd_from_datasets)")
+    ap.add_argument("--seed-sd-replicates", type=int, default=None, metavar="N",
+                    help="the replicates of the --seed-sd-from datasets (default: --replicates), so that "
+                         "their seed sd can be read at one replicate count and emulated at another")
     ap.add_argument("--planted-mean-from", type=Path, default=None, metavar="CSV",
                     help="a truth-runs CSV (python -m post.diagnosis_study truth-runs): its means are the "
                          "planted datasets' expected values instead of the surrogate's")
@@ -244,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
         import yaml
         try:
             planted_sd, dof = seed_sd_from_datasets([yaml.safe_load(f.read_text()) for f in args.seed_sd_from],
-                                                    rows_m, noise, args.replicates)
+                                                    rows_m, noise, args.seed_sd_replicates or args.replicates)
         except ValueError as exc:
             return cli.fail(str(exc))
         pooled = np.array([s.pooled_sd for s in next(iter(emulators.values())).surrogates])

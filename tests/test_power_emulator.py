@@ -53,15 +53,9 @@ def test_a_design_of_means_and_sds_rebuilds_its_surrogate():
         assert rebuilt.pooled_sd == pytest.approx(emu.surrogates[i].pooled_sd)
 
 
-def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tmp_path, capsys):
-    """The CLI on a diagnosis.json of the fields `post.diagnosis_study.diagnose` writes (built here
-    from the calibration world's designs): it writes the table, and refuses a candidate the
-    diagnosis did not try, before any draw."""
-    import json
-
-    import pandas as pd
-
-    rng = np.random.default_rng(7)
+def _diagnosis_dict(rng) -> dict:
+    """A diagnosis.json of the fields `post.diagnosis_study.diagnose` writes, built from the
+    calibration world's designs (the heap cause and the idle candidate)."""
     baseline_runs = world.draw_seeds(rng, world.BASELINE, world.BASE_SEEDS)
     studies = ["restitution", "restitution", "repose", "segregation", "segregation"]
     observables = ["rebound_height", "rebound_height", "angle_lab", "sand_fraction_inner", "sand_fraction_outer"]
@@ -80,13 +74,32 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
              {"study": s, "observable": o, "conditions": c, "simulated": float(baseline_runs[:, i].mean()),
               "simulated_sd": float(baseline_runs[:, i].std(ddof=1))}
              for i, (s, o, c) in enumerate(zip(studies, observables, conditions))]}}
-    path = tmp_path / "diagnosis.json"
-    path.write_text(json.dumps(d))
-    # the measurements in the world's units (mm, deg, fractions): the table's noise is in base units (m)
+    return d
+
+
+def _world_root(root, tmp_path):
+    """A root whose decks/diagnosis.yaml states the noise in the world's units (mm, deg, fractions)."""
     work = tmp_path / "root"
     (work / "decks").mkdir(parents=True)
     text = (root / "decks" / "diagnosis.yaml").read_text().replace("rebound_height: 1.0e-3", "rebound_height: 1.0")
     (work / "decks" / "diagnosis.yaml").write_text(text)
+    return work
+
+
+def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tmp_path, capsys):
+    """The CLI on a diagnosis.json of the fields `post.diagnosis_study.diagnose` writes (built here
+    from the calibration world's designs): it writes the table, and refuses a candidate the
+    diagnosis did not try, before any draw."""
+    import json
+
+    import pandas as pd
+
+    rng = np.random.default_rng(7)
+    d = _diagnosis_dict(rng)
+    path = tmp_path / "diagnosis.json"
+    path.write_text(json.dumps(d))
+    # the measurements in the world's units (mm, deg, fractions): the table's noise is in base units (m)
+    work = _world_root(root, tmp_path)
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--null",
                     "--datasets", "30", "--out", str(tmp_path / "out")]) == 0
     table = pd.read_csv(tmp_path / "out" / "power_emulator.csv")
@@ -149,3 +162,42 @@ def test_the_datasets_seed_sd_is_recovered_from_their_recorded_uncertainties_and
     short = {"dataset": "short", "measurements": measured[0]["measurements"][:1]}
     with pytest.raises(ValueError, match="short has no sand_fraction_inner"):
         pe.seed_sd_from_datasets([measured[1], short], rows, noise, n)
+
+
+def test_the_datasets_seed_sd_is_read_at_their_replicates_and_emulated_at_others(root, tmp_path, capsys):
+    """``--seed-sd-from`` infers the seed sd from the datasets' recorded uncertainties at
+    ``--seed-sd-replicates`` (theirs), whatever ``--replicates`` the emulated datasets have: read at
+    the emulated count instead, the sd would come out sqrt(6 / 3) times too large."""
+    import json
+    import re
+
+    import yaml
+
+    rng = np.random.default_rng(11)
+    d = _diagnosis_dict(rng)
+    path = tmp_path / "diagnosis.json"
+    path.write_text(json.dumps(d))
+    work = _world_root(root, tmp_path)
+    rows = d["baseline"]["measurements"]
+    true_sd = np.array([2.0, 1.0, 1.5, 0.03, 0.02])
+    noise_table = yaml.safe_load((work / "decks" / "diagnosis.yaml").read_text())["measurement_noise"]
+    noise = np.array([noise_table[r["observable"]] for r in rows])
+    files = []
+    for k in range(60):
+        y, u = pe.draw_dataset(rng, np.array([r["simulated"] for r in rows]), np.diag(true_sd**2), noise, 3)
+        f = tmp_path / f"m{k}.yaml"
+        f.write_text(yaml.safe_dump({"dataset": f"m{k}", "measurements": [
+            {"observable": r["observable"], "conditions": r["conditions"], "value": float(a), "uncertainty": float(b)}
+            for r, a, b in zip(rows, y, u)]}))
+        files.append(str(f))
+
+    def printed_sds(*extra):
+        assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0",
+                        "--datasets", "3", "--replicates", "6", "--seed-sd-from", *files, *extra,
+                        "--out", str(tmp_path / "out")]) == 0
+        lines = [ln for ln in capsys.readouterr().err.splitlines() if "from the datasets" in ln]
+        return np.array([float(re.search(r"\}: (\S+) from the datasets", ln).group(1)) for ln in lines])
+
+    at_theirs = printed_sds("--seed-sd-replicates", "3")
+    assert at_theirs == pytest.approx(true_sd, rel=0.2)
+    assert printed_sds() == pytest.approx(at_theirs * np.sqrt(2), rel=2e-3)   # printed to 4 digits
