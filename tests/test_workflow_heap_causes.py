@@ -144,12 +144,17 @@ def test_no_dataset_of_the_planted_segregation_cause_names_another_cause(heap_ca
         print(f"\n{name}: named {d['named_cause']} ({d['reason']})")
         assert d["named_cause"] in (None, truth["extension"]), f"{name}: {d['named_cause']} named"
         assert d["n_dem_runs"] == 0
+        # the sand heap holds no rubber: neither rubber candidate changes its deck, so its surrogate is
+        # the baseline's constant; the restitution changes every heap
+        sand = [i for i, r in enumerate(d["baseline"]["measurements"]) if r["conditions"] == {"rubber_fraction": 0.0}]
+        assert d["evidence"]["size_ratio"]["unchanged"] == sand == d["evidence"]["rubber_density"]["unchanged"]
+        assert d["evidence"]["pp_restitution"]["unchanged"] == []
 
 
-@pytest.mark.xfail(strict=True, reason="measured: 0 of the 5 DEM datasets meet all three; the emulated 0.882 "
-                   "assumed the design's pooled seed noise (the datasets' is up to twice it) and a sand-heap "
-                   "surrogate bent by a seed subset (0.438 with both corrected): docs/size-ratio.md, "
-                   "'The five DEM datasets'")
+@pytest.mark.xfail(strict=True, reason="measured: 1 of the 5 DEM datasets meets all three (0 before the sand "
+                   "heap's surrogate became the baseline's constant); the emulated 0.863 draws the design's "
+                   "pooled seed noise, and the datasets' is up to twice it (0.526 with their noise and means): "
+                   "docs/size-ratio.md, 'The constant surrogate'")
 def test_the_planted_segregation_cause_is_found_at_its_rate_and_nothing_else_is_named(heap_causes):
     """The size ratio's five datasets: no dataset names another cause, and at least
     SET_MIN_ALL_THREE of five meet all three conditions (the criterion fixed before they ran)."""
