@@ -300,8 +300,9 @@ def plot_candidates(results, per_candidate, base, path: Path) -> None:
 
 
 def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
-    """What each candidate does to each measurement: the design runs (mean and sd over seeds, dots),
-    the quadratic surrogate (line, its 95 % band), the measured value (band of its uncertainty) and
+    """What each candidate does to each measurement: the design runs (mean and sd over seeds, dots;
+    for a measurement whose deck the candidate leaves unchanged the baseline's alone, labelled),
+    the surrogate (line, its 95 % band), the measured value (band of its uncertainty) and
     the fitted value with its interval (vertical band). One row per candidate, one column per
     measurement, in the measurement's base unit; a figure without candidates says so."""
     plt = pyplot()
@@ -323,9 +324,15 @@ def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
             mean, se = sur.predict(grid)
             ax.fill_between(grid, mean - 1.96 * se, mean + 1.96 * se, color="C0", alpha=0.2, lw=0)
             ax.plot(grid, mean, color="C0", lw=1.0)
-            ax.errorbar(points, [np.mean(v) for v in samples], yerr=[np.std(v, ddof=1) if len(v) > 1 else 0.0
-                                                                     for v in samples],
-                        fmt="k.", ms=3, lw=0.8, capsize=2)
+            means = [np.mean(v) for v in samples]
+            sds = [np.std(v, ddof=1) if len(v) > 1 else 0.0 for v in samples]
+            if j in info.get("unchanged", ()):
+                # the deck is the baseline's at every point: only the baseline's runs are data
+                b = int(np.argmin(np.abs(points - info["design"].baseline)))
+                ax.errorbar(points[b], means[b], yerr=sds[b], fmt="k.", ms=3, lw=0.8, capsize=2)
+                ax.text(0.03, 0.95, "deck unchanged: constant", transform=ax.transAxes, fontsize=5, va="top")
+            else:
+                ax.errorbar(points, means, yerr=sds, fmt="k.", ms=3, lw=0.8, capsize=2)
             ax.axhspan(row["measured"] - row["uncertainty"], row["measured"] + row["uncertainty"], color="C3",
                        alpha=0.2, lw=0)
             ax.axhline(row["measured"], color="C3", lw=0.8)
