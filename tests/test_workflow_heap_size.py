@@ -102,3 +102,29 @@ def test_an_unstated_heap_size_is_not_separated_from_missing_physics(heap_size):
     assert "heap_particles" in ss["needed"]
     # nothing was moved: the measurements the diagnosis went on with are the file's
     assert d["measurements_fitted"]["what"] == "the measurements as given"
+
+
+def test_the_papers_data_runs_no_simulation_and_gives_the_verdict_its_docs_state(heap_size):
+    """The paper's data against every candidate (the default target's diagnosis): its baseline,
+    the size series at 6000, 12,000 and 24,000 particles and all seven designs are banked, so it
+    runs no simulation; and what docs/diagnosis.md ("The paper's data") and the README say of it
+    is what it gives: nothing named, heap size not separated, every candidate rejected as a fit."""
+    from post import extensions
+    from post.config import load_tables
+
+    work, _ = heap_size
+    before = simulated_heaps(work)
+    proc = run_snakemake(work, "diagnose", "--config", f"measured={work / 'decks' / 'measured' / 'paper.yaml'}")
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
+    d = json.loads((work / "results" / "diagnosis" / "paper" / "diagnosis.json").read_text())
+    assert d["n_dem_runs"] == 0 and simulated_heaps(work) == before
+    assert set(d["evidence"]) == set(extensions.load_extensions(load_tables(ROOT, "default"), ROOT))
+    assert d["size_series"]["sizes"] == [6000, 12000, 24000] and not d["size_series"]["applied"]
+    page = " ".join((ROOT / "docs" / "diagnosis.md").read_text().split())
+    readme = " ".join((ROOT / "README.md").read_text().split())
+    reason = d["reason"].split(":")[0]
+    print(f"\npaper: named {d['named_cause']} ({d['reason']}); rejected "
+          f"{sorted(n for n, ev in d['evidence'].items() if ev['rejected'])}")
+    assert d["named_cause"] is None and reason in page and reason in readme
+    assert all(ev["rejected"] for ev in d["evidence"].values()) and "Every candidate is rejected" in page
+    assert not any(ev["testable"] for ev in d["evidence"].values()) and "none is testable" in page
