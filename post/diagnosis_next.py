@@ -11,7 +11,7 @@ from post import diagnosis
 from post.diagnosis_runs import RunFailure, Setting, observables_of
 
 __all__ = ["PROPOSED_OBSERVABLES", "proposal_failures", "proposal_items", "proposal_verdict",
-           "choose_next_measurement"]
+           "choose_next_measurement", "compared_candidates"]
 
 
 def proposal_failures(design: diagnosis.Design, point_samples: list[dict], proposals: list[Setting]) -> dict:
@@ -65,13 +65,20 @@ def proposal_verdict(separation: float, heaps_proposed: bool, min_noise_units: f
     return False, why
 
 
+def compared_candidates(decision) -> list[str]:
+    """The candidates a proposed measurement is to separate: the two leading ones, or the leading
+    one alone (against the baseline) when it is not testable; none when no candidate was ranked."""
+    ranked = [v.name for v in decision.verdicts]
+    return ranked[:1] if decision.reason == diagnosis.NOT_TESTABLE else ranked[:2]
+
+
 def choose_next_measurement(decision, by_name: dict, per_candidate: dict, prop_items: list[tuple],
                             dropped: list[dict], noise_table: dict, heap_proposals: bool,
                             min_noise_units: float) -> dict | None:
     """The diagnosis's ``next_measurement`` entry. ``decision``: `post.diagnosis.name_cause`'s;
     ``by_name``: candidate -> its `assess_candidate` result; ``per_candidate``: candidate -> its
-    ``design`` and ``proposal_surrogates`` (one per item of ``prop_items``, None where the design's
-    runs failed); ``dropped``: the failed proposals; ``noise_table``: observable -> the instrument's
+    ``design`` and, for the `compared_candidates`, ``proposal_surrogates`` (one per item of
+    ``prop_items``, None where the design's runs failed); ``dropped``: the failed proposals; ``noise_table``: observable -> the instrument's
     standard uncertainty (base units). The compared pair is the two leading candidates (the leading
     one and the baseline when it is not testable); a proposal is recommended only if it separates
     them by ``min_noise_units``. None when no candidate was ranked."""
@@ -79,7 +86,7 @@ def choose_next_measurement(decision, by_name: dict, per_candidate: dict, prop_i
     ranked = [v.name for v in decision.verdicts]
     if prop_items and ranked:
         # an untestable leading candidate: the measurement that would test it, against the baseline
-        compared = ranked[:1] if decision.reason == diagnosis.NOT_TESTABLE else ranked[:2]
+        compared = compared_candidates(decision)
         # only the proposals every compared candidate could simulate over its whole design
         usable = [i for i in range(len(prop_items))
                   if all(per_candidate[n]["proposal_surrogates"][i] is not None for n in compared)]

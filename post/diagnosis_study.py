@@ -45,8 +45,8 @@ from post.diagnosis_report import (  # noqa: F401
     _cond, _short, dropped_proposal_line, evidence_record, plot_candidates, plot_heldout, plot_proposals, plot_residuals,
     plot_surrogates, report)
 from post.diagnosis_next import (  # noqa: F401
-    PROPOSED_OBSERVABLES, _proposal_settings, choose_next_measurement, proposal_failures, proposal_items,
-    proposal_verdict)
+    PROPOSED_OBSERVABLES, _proposal_settings, choose_next_measurement, compared_candidates, proposal_failures,
+    proposal_items, proposal_verdict)
 from post.diagnosis_runs import (  # noqa: F401
     FAILED, RUBBER, SYNTHETIC_SEED_BASE, TOLERATED_FAILURES, Campaign, DegenerateRun, Job, MissingRuns, RunFailure,
     Setting, _at_particles, _checked_restitution, _heap_cost, _key, _measure_heap, _samples, _speed_factor,
@@ -306,17 +306,24 @@ def measured_arrays(data) -> MeasuredArrays:
 
 def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list[str], runs: Path, outdir: Path,
              workers: int = 1, figures: bool = True, candidates: list[str] | None = None,
-             cached_only: bool = False, design_heap_seeds: int | None = None) -> dict:
+             cached_only: bool = False, design_heap_seeds: int | None = None,
+             heap_proposals: list[float] | None = None) -> dict:
     """Diagnose one measured-data file; writes diagnosis.json, report.md and (``figures``) the figures
     into ``outdir``. ``candidates``: a subset of decks/extensions.yaml (default all), e.g. to afford
     a large scale; the report names the candidates that were tried. ``design_heap_seeds``: heaps
     per spaced design point instead of the scale's (to compare designs on cached runs);
-    ``cached_only``: run nothing (`Campaign`)."""
+    ``cached_only``: run nothing (`Campaign`); ``heap_proposals``: rubber fractions of proposed
+    heaps, in place of the scale's ``heap_proposals`` and decks/diagnosis.yaml's list (their design
+    runs are made for the two compared candidates only)."""
     data = measured.load_measured(measured_path, root)
     tables, exts, e = _setup(root, scale, restitution_csvs)
     # a subset; an empty one diagnoses the baseline (and size check) alone
     exts = select_candidates(exts, candidates, root)
     table = _diagnosis_table(root)
+    if heap_proposals is not None:
+        tables = {**tables, "scale": {**tables["scale"],
+                                      "diagnosis": {**tables["scale"]["diagnosis"], "heap_proposals": True}}}
+        table = {**table, "proposals": {**table["proposals"], "rubber_fraction": [float(f) for f in heap_proposals]}}
     thresholds = diagnosis.load_thresholds(root / "decks" / "diagnosis.yaml")
     dscale = tables["scale"]["diagnosis"]
     seeds = list(range(dscale["seeds"]))
@@ -360,8 +367,8 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
     # 2-3. every candidate: design, surrogates, fit, evidence, cross-validated held-out prediction
     results, per_candidate, dropped = [], {}, []
     for name, ext in exts.items():
-        design, point_samples = candidate_design(campaign, tables, e, ext, settings, seeds, heap_seeds, runs,
-                                                 proposals=proposals)
+        # the proposed conditions are run for the compared candidates only, below
+        design, point_samples = candidate_design(campaign, tables, e, ext, settings, seeds, heap_seeds, runs)
         design_values = [[observable_values(ps, s, m.observable) for ps in point_samples]
                          for s, m in zip(settings_of, ms)]
         # a setting the candidate leaves unchanged: its surrogate is the baseline's constant
@@ -372,15 +379,10 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
             design.points, distinct_design_values(design, design_values, settings_of, unchanged), surrogates, labels)
         results.append(diagnosis.assess_candidate(name, surrogates, y_fit, u_fit, labels, design, thresholds,
                                                   correlation=correlation.matrix))
-        failed = proposal_failures(design, point_samples, proposals)
-        for s, why in failed.items():
-            dropped.append({"setting": s.label, "candidate": name, **why})
-        # a proposal whose runs failed at some design point has no surrogate for this candidate
-        prop_sur = [None if s in failed else design_surrogates(design, point_samples, [(s, o)], unchanged)[0]
-                    for s, o in prop_items]
-        per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": prop_sur,
+        per_candidate[name] = {"design": design, "surrogates": surrogates, "proposal_surrogates": None,
                                "design_values": design_values, "correlation": correlation,
-                               "unchanged": [i for i, s in enumerate(settings_of) if s in unchanged]}
+                               "unchanged": [i for i, s in enumerate(settings_of) if s in unchanged],
+                               "unchanged_settings": unchanged}
     # the baseline's chi-square, jointly: its heaps' observables share their seed noise (the mean of
     # the candidates' pooled correlations; independent when no candidate ran)
     joint = (np.mean([c["correlation"].matrix for c in per_candidate.values()], axis=0) if per_candidate else None)
@@ -424,7 +426,18 @@ def diagnose(root: Path, scale: str, measured_path: Path, restitution_csvs: list
                                 thresholds.min_noise_units)
         return [int(ms[i].index) for i in np.flatnonzero(moved)]
 
-    # 6. what to measure next: the two leading candidates' predictions at the proposed conditions
+    # 6. what to measure next: the two leading candidates' predictions at the proposed conditions,
+    # whose design runs are made for those two alone (a proposed heap costs a design)
+    for name in compared_candidates(decision):
+        pc = per_candidate[name]
+        _, prop_samples = candidate_design(campaign, tables, e, exts[name], [], seeds, heap_seeds, runs,
+                                           proposals=proposals)
+        failed = proposal_failures(pc["design"], prop_samples, proposals)
+        dropped += [{"setting": s.label, "candidate": name, **why} for s, why in failed.items()]
+        # a proposal whose runs failed at some design point has no surrogate for this candidate
+        pc["proposal_surrogates"] = [
+            None if s in failed else design_surrogates(pc["design"], prop_samples, [(s, o)], pc["unchanged_settings"])[0]
+            for s, o in prop_items]
     next_m = choose_next_measurement(decision, by_name, per_candidate, prop_items, dropped,
                                      table["measurement_noise"], dscale["heap_proposals"], thresholds.min_noise_units)
 
@@ -628,6 +641,9 @@ def main(argv: list[str] | None = None) -> int:
             p.add_argument("--measured", required=True)
             p.add_argument("--candidates", nargs="*", default=None,
                            help="a subset of decks/extensions.yaml (default all; none given: the baseline alone)")
+            p.add_argument("--heap-proposals", nargs="+", type=float, default=None, metavar="RUBBER_FRACTION",
+                           help="propose heaps of these rubber fractions (their designs run for the two "
+                                "compared candidates only), in place of the scale's heap_proposals")
             p.add_argument("--out", required=True, help="output directory")
     cmp = sub.add_parser("compare-designs", help="paired comparison of designs on the same synthetic datasets")
     cmp.add_argument("--design", nargs="+", action="append", required=True, metavar="LABEL=DIR",
@@ -770,7 +786,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             d = diagnose(root, args.scale, Path(args.measured), args.restitution, Path(args.runs), Path(args.out),
                          args.workers, candidates=args.candidates, cached_only=args.cached_only,
-                         design_heap_seeds=args.design_heap_seeds)
+                         design_heap_seeds=args.design_heap_seeds, heap_proposals=args.heap_proposals)
             print(f"{d['dataset']}: named cause {d['named_cause']} ({d['reason']}); {d['n_dem_runs']} new DEM runs")
     except (config.TableError, DegenerateRun, LiggghtsError, MissingRuns) as err:
         return cli.fail(str(err))

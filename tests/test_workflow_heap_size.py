@@ -128,3 +128,18 @@ def test_the_papers_data_runs_no_simulation_and_gives_the_verdict_its_docs_state
     assert d["named_cause"] is None and reason in page and reason in readme
     assert all(ev["rejected"] for ev in d["evidence"].values()) and "Every candidate is rejected" in page
     assert not any(ev["testable"] for ev in d["evidence"].values()) and "none is testable" in page
+
+    # what separates the two leading explanations: a proposed 25 % sand heap, whose designs the bank
+    # holds for the two compared candidates (the others' are not run: a proposal costs a design)
+    from post import diagnosis_study
+
+    calib = work / "results" / "restitution" / "calibration"
+    p = diagnosis_study.diagnose(work, "default", work / "decks" / "measured" / "paper.yaml",
+                                 [str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv")],
+                                 work / "results" / "diagnosis" / "runs", work / "proposed", figures=False,
+                                 heap_proposals=[0.75])
+    nm = p["next_measurement"]
+    print(f"next: {nm['setting']} {nm['observable']} between {nm['between']}: {nm['separation_in_noise']:.2f}")
+    assert p["n_dem_runs"] == 0 and p["named_cause"] is None
+    assert nm["between"] == ["size_ratio", "pp_restitution"] and nm["setting"] == "heap rubber_fraction 0.75"
+    assert f"{nm['separation_in_noise']:.2f} noise units apart" in page
