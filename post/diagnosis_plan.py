@@ -28,7 +28,10 @@ def plan(root: Path, scale: str, measured_path: Path, restitution_e: dict, runs:
     """The simulations a diagnosis of ``measured_path`` would ask for, without running any: distinct
     runs by stage and kind (drops; heaps by particle count), and how many are already cached.
     The stages are `diagnose`'s: the baseline with its proposals, the size series' heaps (or the
-    size check's), and each candidate's design (`point_groups`). ``restitution_e``: material -> calibrated e."""
+    size check's), and each candidate's design (`point_groups`) with the proposed conditions: an
+    upper bound, since the diagnosis runs a design's proposals only for the two candidates it
+    compares (`compared_candidates`), which are known after the fit. ``restitution_e``: material ->
+    calibrated e."""
     # the stages are the diagnosis's own: its helpers, imported here (post.diagnosis_study imports this module)
     from post.diagnosis_study import (_diagnosis_table, _proposal_settings, heap_size_is_simulated, point_groups,
                                       select_candidates, series_seeds)
