@@ -41,7 +41,7 @@ from post.stats import clopper_pearson
 from post.tables import load_table
 
 __all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "seed_sd_from_datasets",
-           "power", "main"]
+           "surrogate_against_truths", "power", "main"]
 
 
 @dataclass(frozen=True)
@@ -134,6 +134,37 @@ def seed_sd_from_datasets(measured: Sequence[dict], rows: Sequence[dict], noise:
         u = np.array([got[k] for k in keys])
         var += replicates * np.clip(u**2 - np.asarray(noise, dtype=float) ** 2, 0.0, None)
     return np.sqrt(var / len(measured)), len(measured) * (replicates - 1)
+
+
+def surrogate_against_truths(emulated: Emulated, value: float, means: Sequence[float], seed_sds: Sequence[float],
+                             runs: Sequence[int]) -> list[dict]:
+    """The emulator's truth (the surrogate at ``value``) against the DEM's: per measurement of
+    ``emulated`` the truths' run mean (``means``, seed sd ``seed_sds`` over ``runs`` heaps each:
+    `post.diagnosis_study.truth_runs`) minus the surrogate's prediction, and the difference in
+    standard errors of both, ``z = (mean - predicted) / sqrt(se_predicted**2 + seed_sd**2 / runs)``,
+    with its two-sided normal p. A planted value's power over the emulator assumes ``z`` near 0;
+    a large ``|z|`` says the surrogate misses the simulation there (its shape, or the level of the
+    design's few shared seeds), and the emulated rates do not describe DEM datasets at that value.
+    Returns one dict per measurement (``predicted``, ``predicted_se``, ``truth_mean``,
+    ``truth_se``, ``difference``, ``z``, ``p``). Refuses lengths that do not match the surrogates
+    and a truth without a seed spread."""
+    from scipy import stats as sps
+
+    k = len(emulated.surrogates)
+    if not (len(means) == len(seed_sds) == len(runs) == k):
+        raise ValueError(f"{emulated.name}: {k} measurements but {len(means)} means, {len(seed_sds)} sds, "
+                         f"{len(runs)} run counts")
+    out = []
+    for s, m, sd, n in zip(emulated.surrogates, means, seed_sds, runs):
+        if sd is None or not np.isfinite(sd) or n < 2:
+            raise ValueError(f"{emulated.name}: a truth mean needs at least two runs and their seed sd")
+        pred, se = s.predict([value])
+        truth_se = float(sd) / np.sqrt(n)
+        diff = float(m) - float(pred[0])
+        z = diff / float(np.hypot(se[0], truth_se))
+        out.append({"predicted": float(pred[0]), "predicted_se": float(se[0]), "truth_mean": float(m),
+                    "truth_se": truth_se, "difference": diff, "z": z, "p": float(2 * sps.norm.sf(abs(z)))})
+    return out
 
 
 def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
@@ -256,7 +287,6 @@ def main(argv: list[str] | None = None) -> int:
                   f"({dof} dof), the design's pooled {b:.4g}", file=sys.stderr)
     planted_mean = None
     if args.planted_mean_from:
-        import pandas as pd
         if sum(len(v) for v in planted.values()) != 1:
             return cli.fail("--planted-mean-from: plant exactly one magnitude (the truths' runs are of one value)")
         runs_table = pd.read_csv(args.planted_mean_from)
@@ -267,6 +297,32 @@ def main(argv: list[str] | None = None) -> int:
         if missing:
             return cli.fail(f"{args.planted_mean_from}: no mean of {missing[0][0]} at {missing[0][1]}")
         planted_mean = np.array([means[k] for k in keys])
+        # how far the emulator's truth (the surrogate) lies from the DEM's, before it is replaced
+        (cand, (value,)), = planted.items()
+        if not {"seed_sd", "runs"} <= set(runs_table.columns):
+            return cli.fail(f"{args.planted_mean_from}: no seed_sd and runs columns (a truth-runs CSV has them): "
+                            "the surrogate cannot be checked against the truths")
+        sds = {(r.observable, json.dumps(json.loads(r.conditions), sort_keys=True)): (float(r.seed_sd), int(r.runs))
+               for r in runs_table.itertuples()}
+        try:
+            check = surrogate_against_truths(emulators[cand], value, planted_mean, [sds[k][0] for k in keys],
+                                             [sds[k][1] for k in keys])
+        except ValueError as exc:
+            return cli.fail(f"{args.planted_mean_from}: {exc}")
+        args.out.mkdir(parents=True, exist_ok=True)
+        frame = pd.DataFrame([{"observable": r["observable"], "conditions": json.dumps(r["conditions"], sort_keys=True),
+                               **c} for r, c in zip(rows_m, check)])
+        write_csv(frame, args.out / "surrogate_check.csv")
+        for r, c in zip(rows_m, check):
+            print(f"[emulator] {cand} = {value:g}, {r['observable']} {r['conditions']}: the DEM truths' "
+                  f"{c['truth_mean']:.4g} against the surrogate's {c['predicted']:.4g} (z {c['z']:+.1f})",
+                  file=sys.stderr)
+        worst = min(1.0, len(check) * min(c["p"] for c in check))
+        print(f"[emulator] {cand} = {value:g}: smallest p times {len(check)} measurements (Bonferroni) {worst:.2g}: "
+              + ("the surrogate misses the DEM truths there, the emulated rates at this value do not describe them"
+                 if worst < table.discrepancy_p else
+                 f"the surrogate is not rejected by the DEM truths (at the baseline's gate, {table.discrepancy_p:g})"),
+              file=sys.stderr)
     rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
                  args.seed, planted_seed_sd=planted_sd, planted_expected=planted_mean)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -113,12 +113,23 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     rows_m = d["baseline"]["measurements"]
     means = pd.DataFrame({"observable": [r["observable"] for r in rows_m],
                           "conditions": [json.dumps(r["conditions"]) for r in rows_m],
-                          "mean": [r["simulated"] for r in rows_m]})
+                          "mean": [r["simulated"] for r in rows_m],
+                          "seed_sd": [r["simulated_sd"] for r in rows_m], "runs": 15})
+    means.drop(columns=["seed_sd", "runs"]).to_csv(tmp_path / "means.csv", index=False)
+    # a means table without the truths' spread is refused: the surrogate could not be checked against it
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--datasets", "30",
+                    "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out6")]) == 2
+    assert "seed_sd" in capsys.readouterr().err and not (tmp_path / "out6").exists()
     means.to_csv(tmp_path / "means.csv", index=False)
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--datasets", "30",
                     "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out3")]) == 0
     removed = pd.read_csv(tmp_path / "out3" / "power_emulator.csv")
     assert removed["right_cause"].iloc[0] <= 0.2 < table["right_cause"].iloc[0]
+    # and the surrogate at the planted value is checked against those means: the baseline's means
+    # lie as far from the planted prediction as the planted effect is, in the cause's measurements
+    check = pd.read_csv(tmp_path / "out3" / "surrogate_check.csv")
+    assert list(check["observable"]) == [r["observable"] for r in rows_m]
+    assert (check["z"].abs() > 3).any() and (check["p"] < 0.01).any()
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0,2.0",
                     "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out4")]) == 2
     means.iloc[1:].to_csv(tmp_path / "short.csv", index=False)
@@ -201,3 +212,26 @@ def test_the_datasets_seed_sd_is_read_at_their_replicates_and_emulated_at_others
     at_theirs = printed_sds("--seed-sd-replicates", "3")
     assert at_theirs == pytest.approx(true_sd, rel=0.2)
     assert printed_sds() == pytest.approx(at_theirs * np.sqrt(2), rel=2e-3)   # printed to 4 digits
+
+
+def test_the_surrogate_is_checked_against_the_dem_truths_at_the_planted_value():
+    """`surrogate_against_truths`: truths whose mean lies k standard errors of the difference off
+    the surrogate's prediction give z = k (the standard error of both: the surrogate's and the
+    truths' seed sd over their runs); too few runs are refused."""
+    rng = np.random.default_rng(8)
+    baseline_runs = world.draw_seeds(rng, world.BASELINE, world.BASE_SEEDS)
+    emu, _ = _emulator(rng, world.HEAP_CAUSE, baseline_runs)
+    value, runs = 1.0, [15] * 5
+    sds = [s.pooled_sd for s in emu.surrogates]
+    shifts = [0.0, 1.0, -2.0, 4.0, 0.5]
+    means = []
+    for s, sd, k, n in zip(emu.surrogates, sds, shifts, runs):
+        pred, se = s.predict([value])
+        means.append(pred[0] + k * np.hypot(se[0], sd / np.sqrt(n)))
+    check = pe.surrogate_against_truths(emu, value, means, sds, runs)
+    assert [c["z"] for c in check] == pytest.approx(shifts)
+    assert check[0]["p"] == pytest.approx(1.0) and check[3]["p"] < 1e-4
+    with pytest.raises(ValueError, match="at least two runs"):
+        pe.surrogate_against_truths(emu, value, means, sds, [1] * 5)
+    with pytest.raises(ValueError, match="5 measurements but 4 means"):
+        pe.surrogate_against_truths(emu, value, means[:4], sds, runs)

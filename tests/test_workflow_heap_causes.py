@@ -8,8 +8,12 @@ particle-particle restitution at most 0.76), so only its null runs here
 (``tests/truths/heaps-null.yaml``, against cohesion and the restitution).
 
 The three-heap layout adds a 25 % sand mixture (rubber fraction 0.75: its angle and sand
-fractions), a third heap condition. Its planted dataset's cause and magnitude are the ones its
-power table supports (docs/heap-causes.md, "Three heap conditions"); its null is the baseline.
+fractions), a third heap condition. Its planted dataset's cause and magnitude were chosen from
+its emulated power table (docs/heap-causes.md, "Three heap conditions"), whose rate at 0.5 the five
+DEM datasets there refute (2 of 5 meet all three: the surrogate misses the simulation at 0.5,
+docs/restitution-dem-power.md); the dataset (seed 2) was fixed before its heaps ran and is kept,
+its rate stated, until a magnitude whose surrogate passes the DEM check replaces it. Its null is
+the baseline.
 What is asserted of a planted dataset is what that table counts: the cause named, the planted
 value inside the 95 % interval, a held-out gain of at least ``TEST_GAIN``. The segregation cause,
 the size ratio at 1.6, is five DEM datasets (seeds 0-4) scored by their rate: none names another
