@@ -266,6 +266,36 @@ def truth_runs(root: Path, scale: str, truth_paths: list[Path], restitution_csvs
     return rows
 
 
+def design_runs(root: Path, scale: str, candidate: str, values: list[float], rubber_fractions: list[float],
+                seeds: list[int], restitution_csvs: list[str], runs: Path, campaign: Campaign) -> list[dict]:
+    """Heaps of ``candidate`` at ``values`` (anywhere in its range, design points or not) with the
+    design's own heap seeds, as a design point runs them (`point_groups`: the same decks, the same
+    run cache and bank): one row per (value, rubber fraction, seed) with its observables. What a
+    surrogate predicts between its design points is checked by these runs, against it and against
+    the truths' runs at the same value (other seeds), without touching the design.
+
+    Refused: an unknown candidate, a value outside its range, no seed."""
+    tables, exts, e = _setup(root, scale, restitution_csvs)
+    ext = select_candidates(exts, [candidate], root)[candidate]
+    outside = [v for v in values if not ext.low <= v <= ext.high]
+    if outside:
+        raise config.TableError(f"{root}/decks/extensions.yaml: candidate {candidate}: values {outside} outside "
+                                f"its range [{ext.low:g}, {ext.high:g}]")
+    if not seeds:
+        raise ValueError("design runs: no seed given")
+    tables = _at_particles(tables, tables["scale"]["diagnosis"]["particles"])
+    settings = [Setting("heap", rubber_fraction=float(f)) for f in rubber_fractions]
+    sand = tables["segregation"]["sand_material"]
+    rows = []
+    for v in values:
+        samples = _samples(campaign, extensions.apply(tables, ext, v), e, settings, seeds, runs, f"{candidate} = {v:g}")
+        for s in settings:
+            for k, obs in zip(seeds, samples[s]):
+                rows.append({"candidate": candidate, "value": float(v), "rubber_fraction": s.rubber_fraction,
+                             "seed": k, **{o: obs[o] for o in observables_of(s, sand) if o in obs}})
+    return rows
+
+
 # --------------------------------------------------------------------------- diagnose
 
 
@@ -662,6 +692,19 @@ def main(argv: list[str] | None = None) -> int:
     tr.add_argument("--runs", required=True, help="run cache directory")
     tr.add_argument("--truth", nargs="+", required=True, help="truth files (one extension and value)")
     tr.add_argument("--out", required=True, help="CSV to write")
+    dr = sub.add_parser("design-runs", help="heaps of a candidate at given values with the design's heap seeds")
+    dr.add_argument("--root", default=".")
+    dr.add_argument("--scale", default="default")
+    dr.add_argument("--restitution", nargs="+", required=True, help="restitution calibration CSVs")
+    dr.add_argument("--runs", required=True, help="run cache directory")
+    dr.add_argument("--candidate", required=True)
+    dr.add_argument("--values", nargs="+", type=float, required=True)
+    dr.add_argument("--rubber-fractions", nargs="+", type=float, required=True)
+    dr.add_argument("--seeds", nargs="+", type=int, default=None,
+                    help="heap seeds (default: the design's, 0 .. design_heap_seeds - 1)")
+    dr.add_argument("--workers", type=int, default=1)
+    dr.add_argument("--cached-only", action="store_true")
+    dr.add_argument("--out", required=True, help="CSV to write")
     table = sub.add_parser("power-table", help="power.csv and power.png again from a power run's power_runs.csv")
     table.add_argument("--out", required=True, help="the power run's output directory")
     table.add_argument("--root", default=".")
@@ -718,6 +761,22 @@ def main(argv: list[str] | None = None) -> int:
             return cli.fail(str(err))
         write_csv(pd.DataFrame(rows), Path(args.out))
         print(pd.DataFrame(rows).to_string(index=False))
+        return 0
+    if args.command == "design-runs":
+        import pandas as pd
+
+        from post.io import write_csv
+        dscale = config.load_tables(Path(args.root), args.scale)["scale"].get("diagnosis", {})
+        seeds = args.seeds if args.seeds is not None else list(range(dscale.get("design_heap_seeds", 0)))
+        campaign = Campaign(args.workers, cached_only=args.cached_only)
+        try:
+            rows = design_runs(Path(args.root), args.scale, args.candidate, args.values, args.rubber_fractions, seeds,
+                               args.restitution, Path(args.runs), campaign)
+        except (ValueError, MissingRuns, config.TableError, DegenerateRun, LiggghtsError) as err:
+            return cli.fail(str(err))
+        write_csv(pd.DataFrame(rows), Path(args.out))
+        print(pd.DataFrame(rows).to_string(index=False))
+        print(f"{campaign.new_runs} new runs; keep them: python -m post.bank add --runs {args.runs}")
         return 0
     if args.command == "power-table":
         import pandas as pd

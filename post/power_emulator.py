@@ -41,7 +41,7 @@ from post.stats import clopper_pearson
 from post.tables import load_table
 
 __all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "seed_sd_from_datasets",
-           "surrogate_against_truths", "power", "main"]
+           "SeedNoiseModel", "fit_seed_noise", "point_seed_sd", "surrogate_against_truths", "power", "main"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +53,10 @@ class Emulated:
     surrogates: list
     design: dg.Design
     correlation: np.ndarray
+    #: per measurement, per design point: the runs' sd (None below two runs) and count, for a noise
+    #: model that follows the design point (`SeedNoiseModel`); empty: only the pooled noise is known
+    point_sds: tuple = ()
+    point_counts: tuple = ()
 
 
 def samples_with_moments(mean: float, sd: float | None, n: int) -> np.ndarray:
@@ -86,7 +90,7 @@ def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None =
                              "the constant surrogates): diagnose again")
         unchanged = set(ev["unchanged"])
         j0 = int(np.argmin(np.abs(points - design.baseline)))
-        sur = []
+        sur, point_sds, point_counts = [], [], []
         for i, (means, sds) in enumerate(zip(ev["design_means"], ev["design_sds"])):
             heap = rows[i]["study"] != "restitution"
             n = (counts[name][i] if counts else
@@ -94,10 +98,16 @@ def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None =
             if i in unchanged:
                 sur.append(dg.constant_surrogate(points, samples_with_moments(means[j0], sds[j0], n[j0]),
                                                  log_x=design.log))
+                # one deck at every point: its noise is the baseline's, wherever the candidate is
+                point_sds.append((sds[j0],))
+                point_counts.append((n[j0],))
             else:
                 sur.append(dg.fit_surrogate(points, [samples_with_moments(m, s, k) for m, s, k in zip(means, sds, n)],
                                             log_x=design.log))
-        out[name] = Emulated(name, sur, design, np.array(ev["correlation_matrix"]))
+                point_sds.append(tuple(sds))
+                point_counts.append(tuple(n))
+        out[name] = Emulated(name, sur, design, np.array(ev["correlation_matrix"]), tuple(point_sds),
+                             tuple(point_counts))
     return out
 
 
@@ -106,6 +116,71 @@ def draw_dataset(rng, expected: np.ndarray, seed_cov: np.ndarray, noise: np.ndar
     runs = rng.multivariate_normal(expected, seed_cov, size=replicates)
     s2 = runs.var(axis=0, ddof=1) if replicates > 1 else np.zeros(len(expected))
     return runs.mean(axis=0) + rng.normal(0.0, noise), np.sqrt(noise**2 + s2 / replicates)
+
+
+@dataclass(frozen=True)
+class SeedNoiseModel:
+    """A seed sd that follows the design point: ``log sd(x) = a + b t``, t the design's coordinate
+    scaled to [-1, 1] (log x for a log design), fitted to the design points' sample variances by
+    their likelihood (each ``s**2`` with ``n - 1`` degrees of freedom is ``sd(x)**2 chi2 / dof``:
+    a gamma regression with a log link), so points of one run carry nothing and the baseline's three
+    heaps count twice as much as a spaced point's two. ``slope_p``: the likelihood-ratio test of
+    b = 0 (one sd everywhere); ``dof`` the variances' total degrees of freedom. A single point of
+    two or more runs (a measurement the candidate leaves unchanged) gives b = 0."""
+
+    a: float
+    b: float
+    center: float
+    scale: float
+    log_x: bool
+    dof: int
+    slope_p: float
+
+    def sd(self, x) -> np.ndarray:
+        u = np.log(np.asarray(x, dtype=float)) if self.log_x else np.asarray(x, dtype=float)
+        return np.exp(self.a + self.b * (u - self.center) / self.scale)
+
+
+def fit_seed_noise(points: Sequence[float], sds: Sequence[float | None], counts: Sequence[int],
+                   log_x: bool = False) -> SeedNoiseModel:
+    """`SeedNoiseModel` of one measurement from its design: ``points`` (J,), the runs' ``sds`` (J,;
+    None below two runs) and ``counts`` (J,). Refused: no point with two runs and a nonzero sd."""
+    from scipy import optimize, stats as sps
+
+    x = np.asarray(points, dtype=float)
+    u = np.log(x) if log_x else x
+    center, scale = (u.max() + u.min()) / 2, max((u.max() - u.min()) / 2, 1e-300)
+    keep = [j for j, (sd, n) in enumerate(zip(sds, counts)) if sd is not None and n >= 2 and sd > 0]
+    if not keep:
+        raise ValueError("a seed noise model needs a design point of two or more runs with a spread")
+    t = (u[keep] - center) / scale
+    nu = np.array([counts[j] - 1 for j in keep], dtype=float)
+    s2 = np.array([float(sds[j]) ** 2 for j in keep])
+    a0 = float(np.log(np.sum(nu * s2) / nu.sum()) / 2)   # the pooled sd: the b = 0 optimum
+
+    def nll(theta):
+        log_var = 2 * (theta[0] + theta[1] * t)
+        return float(np.sum(nu / 2 * (log_var + s2 * np.exp(-log_var))))
+
+    if len(set(np.round(t, 12))) < 2:
+        return SeedNoiseModel(a0, 0.0, float(center), float(scale), log_x, int(nu.sum()), float("nan"))
+    fit = optimize.minimize(nll, x0=[a0, 0.0], method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-12})
+    lr = max(0.0, 2 * (nll([a0, 0.0]) - fit.fun))
+    return SeedNoiseModel(float(fit.x[0]), float(fit.x[1]), float(center), float(scale), log_x, int(nu.sum()),
+                          float(sps.chi2.sf(lr, 1)))
+
+
+def point_seed_sd(e: Emulated, value: float) -> np.ndarray:
+    """The seed sd per measurement of ``e`` at ``value`` from `fit_seed_noise` over its design
+    points (a measurement the candidate leaves unchanged: its baseline's sd). Refuses an
+    `Emulated` without its design's per-point sds."""
+    if not e.point_sds:
+        raise ValueError(f"{e.name}: no per-point sds (an emulator built without its design's points)")
+    out = []
+    for sds, counts in zip(e.point_sds, e.point_counts):
+        pts = e.design.points if len(sds) == len(e.design.points) else [e.design.baseline]
+        out.append(float(fit_seed_noise(pts, sds, counts, e.design.log).sd([value])[0]))
+    return np.array(out)
 
 
 def _seed_cov(e: Emulated, sd: np.ndarray | None = None) -> np.ndarray:
@@ -169,7 +244,8 @@ def surrogate_against_truths(emulated: Emulated, value: float, means: Sequence[f
 
 def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
           planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0,
-          planted_seed_sd: np.ndarray | None = None, planted_expected: np.ndarray | None = None) -> list[dict]:
+          planted_seed_sd: np.ndarray | None = None, planted_expected: np.ndarray | None = None,
+          noise_model: str = "pooled") -> list[dict]:
     """Rates of the diagnosis on emulated datasets: per (candidate, magnitude) and the null, the
     counts and shares with Clopper-Pearson 95 % intervals. ``baseline_samples``: the baseline's
     per-seed values per measurement (its residuals are computed from them, as the workflow does).
@@ -179,7 +255,12 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
     datasets' expected values per measurement in place of the surrogates' prediction (the DEM
     truths' run means, `post.diagnosis_study.truth_runs`): a counterfactual for a surrogate that
     misses the simulation at the planted value. Both apply to every planted magnitude; the means
-    are of one value, so the command refuses ``--planted-mean-from`` with more than one."""
+    are of one value, so the command refuses ``--planted-mean-from`` with more than one.
+    ``noise_model``: "pooled" (the surrogates' pooled sd, everywhere) or "per-point" (each
+    dataset's seed sd at its own value, planted or the null's baseline, from `point_seed_sd`;
+    ``planted_seed_sd`` still replaces it for planted datasets when given)."""
+    if noise_model not in ("pooled", "per-point"):
+        raise ValueError(f"noise model {noise_model!r}: 'pooled' or 'per-point'")
     rng = np.random.default_rng(seed)
     noise = np.asarray(noise, dtype=float)
     rows = []
@@ -190,10 +271,14 @@ def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray]
                     np.array([s.predict([ref.design.baseline])[0][0] for s in ref.surrogates]))
         if cand and planted_expected is not None:
             expected = np.asarray(planted_expected, dtype=float)
+        sd = planted_seed_sd if cand else None
+        if sd is None and noise_model == "per-point":
+            sd = point_seed_sd(ref, value if cand else ref.design.baseline)
+        cov = _seed_cov(ref, sd)
         right = wrong = named = covered = passed = passed_moved = rejected = 0
         reasons: dict[str, int] = {}
         for _ in range(datasets):
-            y, u = draw_dataset(rng, expected, _seed_cov(ref, planted_seed_sd if cand else None), noise, replicates)
+            y, u = draw_dataset(rng, expected, cov, noise, replicates)
             base = dg.residuals(y, u, baseline_samples, flag_z=thresholds.flag_z)
             results = [dg.assess_candidate(e.name, e.surrogates, y, u, labels, e.design, thresholds,
                                            correlation=e.correlation) for e in emulators.values()]
@@ -250,6 +335,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planted-mean-from", type=Path, default=None, metavar="CSV",
                     help="a truth-runs CSV (python -m post.diagnosis_study truth-runs): its means are the "
                          "planted datasets' expected values instead of the surrogate's")
+    ap.add_argument("--noise-model", choices=["pooled", "per-point"], default="pooled",
+                    help="the seed noise datasets are drawn with: the design's pooled sd, or one that follows "
+                         "the design point (fit_seed_noise: log sd linear in the candidate's value)")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
     d = json.loads(args.diagnosis.read_text())
@@ -310,21 +398,35 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as exc:
             return cli.fail(f"{args.planted_mean_from}: {exc}")
         args.out.mkdir(parents=True, exist_ok=True)
+        # and the noise: the truths' seed sd against the two noise models' at the same value
+        per_point = point_seed_sd(emulators[cand], value)
         frame = pd.DataFrame([{"observable": r["observable"], "conditions": json.dumps(r["conditions"], sort_keys=True),
-                               **c} for r, c in zip(rows_m, check)])
+                               **c, "truth_seed_sd": sds[k][0], "pooled_sd": sur.pooled_sd, "per_point_sd": pp}
+                              for r, c, k, sur, pp in zip(rows_m, check, keys, emulators[cand].surrogates, per_point)])
         write_csv(frame, args.out / "surrogate_check.csv")
         for r, c in zip(rows_m, check):
             print(f"[emulator] {cand} = {value:g}, {r['observable']} {r['conditions']}: the DEM truths' "
                   f"{c['truth_mean']:.4g} against the surrogate's {c['predicted']:.4g} (z {c['z']:+.1f})",
                   file=sys.stderr)
+        for model in ("pooled_sd", "per_point_sd"):
+            err = np.sqrt(np.mean(np.log(frame[model] / frame["truth_seed_sd"]) ** 2))
+            print(f"[emulator] {cand} = {value:g}: the {model.replace('_', ' ')} against the truths' seed sd, "
+                  f"RMS log ratio {err:.2f}", file=sys.stderr)
         worst = min(1.0, len(check) * min(c["p"] for c in check))
         print(f"[emulator] {cand} = {value:g}: smallest p times {len(check)} measurements (Bonferroni) {worst:.2g}: "
               + ("the surrogate misses the DEM truths there, the emulated rates at this value do not describe them"
                  if worst < table.discrepancy_p else
                  f"the surrogate is not rejected by the DEM truths (at the baseline's gate, {table.discrepancy_p:g})"),
               file=sys.stderr)
+    if args.noise_model == "per-point":
+        for cand, values in planted.items():
+            for v in values:
+                for r, a, b in zip(rows_m, point_seed_sd(emulators[cand], v),
+                                   [s.pooled_sd for s in emulators[cand].surrogates]):
+                    print(f"[emulator] {cand} = {v:g}, seed sd of {r['observable']} {r['conditions']}: {a:.4g} "
+                          f"(per point), the design's pooled {b:.4g}", file=sys.stderr)
     rows = power(emulators, baseline, labels, noise, table, planted, args.null, args.datasets, args.replicates,
-                 args.seed, planted_seed_sd=planted_sd, planted_expected=planted_mean)
+                 args.seed, planted_seed_sd=planted_sd, planted_expected=planted_mean, noise_model=args.noise_model)
     args.out.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame(rows)
     write_csv(table, args.out / "power_emulator.csv")

@@ -130,6 +130,11 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     check = pd.read_csv(tmp_path / "out3" / "surrogate_check.csv")
     assert list(check["observable"]) == [r["observable"] for r in rows_m]
     assert (check["z"].abs() > 3).any() and (check["p"] < 0.01).any()
+    # beside the truths' seed sd, the two noise models' at the planted value
+    emu = pe.emulator_from_diagnosis(d)["heap_cause"]
+    assert check["pooled_sd"].tolist() == pytest.approx([s.pooled_sd for s in emu.surrogates])
+    assert check["per_point_sd"].tolist() == pytest.approx(pe.point_seed_sd(emu, 1.0).tolist())
+    assert check["truth_seed_sd"].tolist() == pytest.approx(means["seed_sd"].tolist())
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0,2.0",
                     "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out4")]) == 2
     means.iloc[1:].to_csv(tmp_path / "short.csv", index=False)
@@ -235,3 +240,57 @@ def test_the_surrogate_is_checked_against_the_dem_truths_at_the_planted_value():
         pe.surrogate_against_truths(emu, value, means, sds, [1] * 5)
     with pytest.raises(ValueError, match="5 measurements but 4 means"):
         pe.surrogate_against_truths(emu, value, means[:4], sds, runs)
+
+
+def test_a_seed_noise_that_grows_along_the_design_is_recovered_and_a_constant_one_is_not_sloped():
+    """`fit_seed_noise`: sample sds drawn from log sd = a + b t at five points (many runs each)
+    give back a and b and a small slope p; drawn from one sd, the slope test rejects at its level
+    (about 5 % of 400 designs at 0.05); a point of one run carries nothing; no point of two runs
+    is refused; a single replicated point (an unchanged measurement) gives the constant."""
+    rng = np.random.default_rng(11)
+    points = np.array([0.6, 0.93, 1.0, 1.27, 1.6])
+    t = (points - 1.1) / 0.5
+    a, b, n = np.log(0.02), 0.5, 40
+    sds = [float(np.std(rng.normal(0, np.exp(a + b * ti), n), ddof=1)) for ti in t]
+    m = pe.fit_seed_noise(points, sds, [n] * 5)
+    assert m.a == pytest.approx(a, abs=0.1) and m.b == pytest.approx(b, abs=0.15) and m.slope_p < 1e-3
+    assert m.sd([1.6])[0] == pytest.approx(np.exp(a + b), rel=0.2) and m.dof == 5 * (n - 1)
+    # the design's own replication: two runs a point, three at the baseline
+    counts = [2, 2, 3, 2, 2]
+    rejected = 0
+    for _ in range(400):
+        sds = [float(np.std(rng.normal(0, 0.02, k), ddof=1)) for k in counts]
+        rejected += pe.fit_seed_noise(points, sds, counts).slope_p < 0.05
+    assert 0.02 <= rejected / 400 <= 0.09
+    # one run at a point: its None sd is skipped, not read as zero
+    m1 = pe.fit_seed_noise(points, [0.02, None, 0.02, None, 0.02], [2, 1, 3, 1, 2])
+    assert m1.dof == 4 and m1.sd([1.0])[0] == pytest.approx(0.02, rel=1e-3)
+    with pytest.raises(ValueError, match="two or more runs"):
+        pe.fit_seed_noise(points, [None] * 5, [1] * 5)
+    const = pe.fit_seed_noise([1.0], [0.03], [3])
+    assert const.b == 0.0 and const.sd([0.6, 1.6]) == pytest.approx([0.03, 0.03])
+
+
+def test_the_per_point_noise_model_draws_each_dataset_at_its_own_value(root, tmp_path, capsys):
+    """`--noise-model per-point`: the emulator prints the per-point sd it draws with and runs;
+    an unknown model is refused by the function."""
+    import json
+
+    rng = np.random.default_rng(12)
+    d = _diagnosis_dict(rng)
+    path = tmp_path / "diagnosis.json"
+    path.write_text(json.dumps(d))
+    work = _world_root(root, tmp_path)
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--null",
+                    "--datasets", "20", "--noise-model", "per-point", "--out", str(tmp_path / "out")]) == 0
+    assert "(per point)" in capsys.readouterr().err
+    emu = pe.emulator_from_diagnosis(d)["heap_cause"]
+    ev = d["evidence"]["heap_cause"]
+    # a drop runs every seed at every point, a heap two away from the baseline (the diagnosis's counts)
+    expected = [pe.fit_seed_noise(ev["design_points"], sds, [3 if abs(x - ev["baseline_value"]) < 1e-12 or
+                                                             m["study"] == "restitution" else 2
+                                                             for x in ev["design_points"]]).sd([1.0])[0]
+                for sds, m in zip(ev["design_sds"], d["baseline"]["measurements"])]
+    assert pe.point_seed_sd(emu, 1.0) == pytest.approx(expected)
+    with pytest.raises(ValueError, match="noise model"):
+        pe.power({"heap_cause": emu}, [], [], [], None, {}, False, 1, 3, noise_model="local")

@@ -218,3 +218,35 @@ def test_the_truths_runs_show_the_seed_noise_their_measured_files_record(heap_ca
     with pytest.raises(ValueError, match="different effects"):
         diagnosis_study.truth_runs(work, "default", [TRUTHS / f"{made[0]}.yaml", TRUTHS / "three-heaps-null.yaml"],
                                    csvs, runs)
+
+
+def test_design_runs_at_a_design_point_are_the_designs_banked_heaps(heap_causes):
+    """`design_runs` at the restitution's design point 0.4 with the design's heap seeds finds the
+    very heaps the diagnosis's design holds (the same decks, from the bank: no run), so a value
+    between design points is run as a design point would be; a value outside the range is refused
+    before any run."""
+    import numpy as np
+
+    from post import diagnosis_study
+    from post.diagnosis_runs import Campaign
+
+    work, out = heap_causes
+    d, _, _ = out["three-heaps-pp-restitution"]
+    ev = d["evidence"]["pp_restitution"]
+    calib = work / "results" / "restitution" / "calibration"
+    csvs = [str(calib / "sand-calibrated.csv"), str(calib / "rubber-calibrated.csv")]
+    runs = work / "results" / "diagnosis" / "runs"
+    low = min(ev["design_points"])
+    campaign = Campaign(1, cached_only=True)
+    rows = diagnosis_study.design_runs(work, "default", "pp_restitution", [low], [0.0, 0.75],
+                                       list(range(d["design_heap_seeds"])), csvs, runs, campaign)
+    assert campaign.new_runs == 0 and len(rows) == 2 * d["design_heap_seeds"]
+    j = int(np.argmin(np.abs(np.array(ev["design_points"]) - low)))
+    for i, m in enumerate(d["baseline"]["measurements"]):
+        if m["observable"] != "angle_lab":
+            continue
+        got = [r["angle_lab"] for r in rows if r["rubber_fraction"] == m["conditions"]["rubber_fraction"]]
+        assert np.mean(got) == pytest.approx(ev["design_means"][i][j], rel=1e-9)
+    with pytest.raises(Exception, match="outside its range"):
+        diagnosis_study.design_runs(work, "default", "pp_restitution", [1.5], [0.0], [0], csvs, runs,
+                                    Campaign(1, cached_only=True))
