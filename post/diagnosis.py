@@ -322,6 +322,11 @@ class Design:
         """(n,) values evenly spaced over [low, high] on the design's scale, ends included."""
         return np.geomspace(self.low, self.high, n) if self.log else np.linspace(self.low, self.high, n)
 
+    @property
+    def baseline_index(self) -> int:
+        """Index into ``points`` of the baseline (the point nearest it: the design includes it)."""
+        return int(np.argmin(np.abs(np.asarray(self.points, dtype=float) - self.baseline)))
+
     def describe(self) -> str:
         spacing = "log-spaced" if self.log else "evenly spaced"
         return (f"{len(self.points)} points: the baseline {self.baseline:g} and {spacing} points over "

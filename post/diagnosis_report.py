@@ -328,7 +328,7 @@ def plot_surrogates(results, per_candidate, d: dict, path: Path) -> None:
             sds = [np.std(v, ddof=1) if len(v) > 1 else 0.0 for v in samples]
             if j in info.get("unchanged", ()):
                 # the deck is the baseline's at every point: only the baseline's runs are data
-                b = int(np.argmin(np.abs(points - info["design"].baseline)))
+                b = info["design"].baseline_index
                 ax.errorbar(points[b], means[b], yerr=sds[b], fmt="k.", ms=3, lw=0.8, capsize=2)
                 ax.text(0.03, 0.95, "deck unchanged: constant", transform=ax.transAxes, fontsize=5, va="top")
             else:

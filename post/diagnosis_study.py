@@ -147,7 +147,7 @@ def design_surrogates(design: diagnosis.Design, point_samples: list[dict], items
     """One surrogate per (setting, observable) of ``items``: `post.diagnosis.fit_surrogate` over the
     design's points, or, for a setting in ``unchanged``, `post.diagnosis.constant_surrogate` of the
     baseline point's runs (every distinct run once)."""
-    j0 = int(np.argmin(np.abs(design.points - design.baseline)))
+    j0 = design.baseline_index
     out = []
     for s, o in items:
         values = [observable_values(ps, s, o) for ps in point_samples]
@@ -160,7 +160,7 @@ def distinct_design_values(design: diagnosis.Design, design_values: list, settin
     """``design_values`` (per measurement, per point: the runs' values) with an unchanged setting's
     repeated runs left out (empty at every point but the baseline), so that `pooled_correlation`
     counts each run once."""
-    j0 = int(np.argmin(np.abs(design.points - design.baseline)))
+    j0 = design.baseline_index
     return [[v if (s not in unchanged or j == j0) else np.array([]) for j, v in enumerate(values)]
             for s, values in zip(settings_of, design_values)]
 

@@ -89,7 +89,7 @@ def emulator_from_diagnosis(d: dict, counts: dict[str, list[list[int]]] | None =
             raise ValueError(f"candidate {name}: no 'unchanged' measurements recorded (a diagnosis older than "
                              "the constant surrogates): diagnose again")
         unchanged = set(ev["unchanged"])
-        j0 = int(np.argmin(np.abs(points - design.baseline)))
+        j0 = design.baseline_index
         sur, point_sds, point_counts = [], [], []
         for i, (means, sds) in enumerate(zip(ev["design_means"], ev["design_sds"])):
             heap = rows[i]["study"] != "restitution"
