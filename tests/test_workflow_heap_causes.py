@@ -238,9 +238,10 @@ def test_design_runs_at_a_design_point_are_the_designs_banked_heaps(heap_causes)
     runs = work / "results" / "diagnosis" / "runs"
     low = min(ev["design_points"])
     campaign = Campaign(1, cached_only=True)
-    rows = diagnosis_study.design_runs(work, "default", "pp_restitution", [low], [0.0, 0.75],
+    fractions = sorted({m["conditions"]["rubber_fraction"] for m in d["baseline"]["measurements"]})
+    rows = diagnosis_study.design_runs(work, "default", "pp_restitution", [low], fractions,
                                        list(range(d["design_heap_seeds"])), csvs, runs, campaign)
-    assert campaign.new_runs == 0 and len(rows) == 2 * d["design_heap_seeds"]
+    assert campaign.new_runs == 0 and len(rows) == len(fractions) * d["design_heap_seeds"]
     j = int(np.argmin(np.abs(np.array(ev["design_points"]) - low)))
     for i, m in enumerate(d["baseline"]["measurements"]):
         if m["observable"] != "angle_lab":
