@@ -41,7 +41,8 @@ from post.stats import clopper_pearson
 from post.tables import load_table
 
 __all__ = ["Emulated", "samples_with_moments", "emulator_from_diagnosis", "draw_dataset", "seed_sd_from_datasets",
-           "SeedNoiseModel", "fit_seed_noise", "point_seed_sd", "surrogate_against_truths", "power", "main"]
+           "SeedNoiseModel", "fit_seed_noise", "point_seed_sd", "surrogate_against_truths", "plot_surrogate_check",
+           "power", "main"]
 
 
 @dataclass(frozen=True)
@@ -242,6 +243,51 @@ def surrogate_against_truths(emulated: Emulated, value: float, means: Sequence[f
     return out
 
 
+def plot_surrogate_check(emulated: Emulated, value: float, check: Sequence[dict], labels: Sequence[str],
+                         path: Path, extra: dict[int, tuple[list[float], str]] | None = None) -> None:
+    """The emulator's truth against the DEM's, one panel per measurement: the design's point means
+    (+- their runs' sd), the surrogate with its 95 % band over the design's range, and at the
+    planted ``value`` the DEM truths' mean +- 1.96 standard errors (``check``:
+    `surrogate_against_truths`' rows) with its z in the title. ``extra``: per measurement index,
+    further runs at ``value`` and their label, drawn as points."""
+    from post.plotting import pyplot
+
+    plt = pyplot()
+    k = len(emulated.surrogates)
+    cols = min(4, k)
+    rows = -(-k // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.0 * cols, 2.5 * rows), squeeze=False)
+    grid = emulated.design.grid(200)
+    for i, (ax, s, c) in enumerate(zip(axes.flat, emulated.surrogates, check)):
+        mean, se = s.predict(grid)
+        ax.fill_between(grid, mean - 1.96 * se, mean + 1.96 * se, color="C0", alpha=0.2, lw=0)
+        ax.plot(grid, mean, color="C0", lw=1.0, label="surrogate (95 % band)")
+        sds = emulated.point_sds[i] if emulated.point_sds else ()
+        pts = emulated.design.points if len(s.point_means) == len(emulated.design.points) else [emulated.design.baseline]
+        ax.errorbar(pts, s.point_means, yerr=[x or 0.0 for x in sds] if len(sds) == len(pts) else None,
+                    fmt="k.", ms=3, lw=0.8, capsize=2, label="design runs (mean +- sd)")
+        ax.errorbar([value], [c["truth_mean"]], yerr=[1.96 * c["truth_se"]], fmt="rs", ms=4, lw=1.0, capsize=3,
+                    label="DEM truths (mean, 95 %)")
+        if extra and i in extra:
+            ys, what = extra[i]
+            ax.plot([value] * len(ys), ys, "v", color="C2", ms=4, label=what)
+        ax.set_title(f"{labels[i]}: z {c['z']:+.1f}", fontsize=7)
+        ax.tick_params(labelsize=6)
+        ax.set_xlabel(emulated.name, fontsize=7)
+    for ax in list(axes.flat)[k:]:
+        ax.axis("off")
+    handles, names = axes.flat[0].get_legend_handles_labels()
+    for ax in list(axes.flat)[1:k]:
+        for h, n in zip(*ax.get_legend_handles_labels()):
+            if n not in names:
+                handles.append(h)
+                names.append(n)
+    (list(axes.flat)[k] if k < rows * cols else axes.flat[0]).legend(handles, names, fontsize=6, loc="center")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def power(emulators: dict[str, Emulated], baseline_samples: Sequence[np.ndarray], labels, noise, thresholds,
           planted: dict[str, Sequence[float]], null: bool, datasets: int, replicates: int, seed: int = 0,
           planted_seed_sd: np.ndarray | None = None, planted_expected: np.ndarray | None = None,
@@ -335,6 +381,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planted-mean-from", type=Path, default=None, metavar="CSV",
                     help="a truth-runs CSV (python -m post.diagnosis_study truth-runs): its means are the "
                          "planted datasets' expected values instead of the surrogate's")
+    ap.add_argument("--design-runs-at", type=Path, default=None, metavar="CSV",
+                    help="with --planted-mean-from: a design-runs CSV (python -m post.diagnosis_study "
+                         "design-runs) at the planted value, drawn in the surrogate check's figure")
     ap.add_argument("--noise-model", choices=["pooled", "per-point"], default="pooled",
                     help="the seed noise datasets are drawn with: the design's pooled sd, or one that follows "
                          "the design point (fit_seed_noise: log sd linear in the candidate's value)")
@@ -404,6 +453,23 @@ def main(argv: list[str] | None = None) -> int:
                                **c, "truth_seed_sd": sds[k][0], "pooled_sd": sur.pooled_sd, "per_point_sd": pp}
                               for r, c, k, sur, pp in zip(rows_m, check, keys, emulators[cand].surrogates, per_point)])
         write_csv(frame, args.out / "surrogate_check.csv")
+        short = {"angle_lab": "2H/D", "sand_fraction_inner": "circle", "sand_fraction_outer": "ring"}
+        extra = {}
+        if args.design_runs_at:
+            at = pd.read_csv(args.design_runs_at)
+            at = at[(at["candidate"] == cand) & np.isclose(at["value"], value)]
+            if at.empty:
+                return cli.fail(f"{args.design_runs_at}: no runs of {cand} at {value:g}")
+            for i, r in enumerate(rows_m):
+                f = r["conditions"].get("rubber_fraction")
+                got = at[np.isclose(at["rubber_fraction"], f)] if f is not None and r["observable"] in at else at.iloc[:0]
+                if len(got):
+                    extra[i] = (got[r["observable"]].tolist(), "design seeds at this value")
+        plot_surrogate_check(emulators[cand], value, check,
+                             [f"{short.get(r['observable'], r['observable'])} "
+                              + ", ".join(f"{k} {v:g}" if isinstance(v, (int, float)) else f"{k} {v}"
+                                          for k, v in r["conditions"].items()) for r in rows_m],
+                             args.out / "surrogate_check.png", extra)
         for r, c in zip(rows_m, check):
             print(f"[emulator] {cand} = {value:g}, {r['observable']} {r['conditions']}: the DEM truths' "
                   f"{c['truth_mean']:.4g} against the surrogate's {c['predicted']:.4g} (z {c['z']:+.1f})",

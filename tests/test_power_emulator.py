@@ -135,6 +135,14 @@ def test_the_command_reads_a_diagnosis_and_refuses_an_unknown_candidate(root, tm
     assert check["pooled_sd"].tolist() == pytest.approx([s.pooled_sd for s in emu.surrogates])
     assert check["per_point_sd"].tolist() == pytest.approx(pe.point_seed_sd(emu, 1.0).tolist())
     assert check["truth_seed_sd"].tolist() == pytest.approx(means["seed_sd"].tolist())
+    assert (tmp_path / "out3" / "surrogate_check.png").stat().st_size > 10_000   # the check as a figure
+    # runs at the planted value drawn into it must be at that value: others are refused by name
+    pd.DataFrame({"candidate": ["heap_cause"], "value": [2.0], "rubber_fraction": [0.5],
+                  "angle_lab": [30.0]}).to_csv(tmp_path / "at.csv", index=False)
+    assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0", "--datasets", "2",
+                    "--planted-mean-from", str(tmp_path / "means.csv"), "--design-runs-at", str(tmp_path / "at.csv"),
+                    "--out", str(tmp_path / "out7")]) == 2
+    assert "no runs of heap_cause at 1" in capsys.readouterr().err
     assert pe.main(["--diagnosis", str(path), "--root", str(work), "--planted", "heap_cause=1.0,2.0",
                     "--planted-mean-from", str(tmp_path / "means.csv"), "--out", str(tmp_path / "out4")]) == 2
     means.iloc[1:].to_csv(tmp_path / "short.csv", index=False)
