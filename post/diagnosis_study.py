@@ -272,7 +272,9 @@ def design_runs(root: Path, scale: str, candidate: str, values: list[float], rub
     design's own heap seeds, as a design point runs them (`point_groups`: the same decks, the same
     run cache and bank): one row per (value, rubber fraction, seed) with its observables. What a
     surrogate predicts between its design points is checked by these runs, against it and against
-    the truths' runs at the same value (other seeds), without touching the design.
+    the truths' runs at the same value (other seeds), without touching the design. A heap that
+    fails as an outcome of its deck (`TOLERATED_FAILURES`: a clogged funnel) is a row with its
+    ``failure`` reason and no observables, and the other runs go on.
 
     Refused: an unknown candidate, a value outside its range, no seed."""
     tables, exts, e = _setup(root, scale, restitution_csvs)
@@ -288,11 +290,17 @@ def design_runs(root: Path, scale: str, candidate: str, values: list[float], rub
     sand = tables["segregation"]["sand_material"]
     rows = []
     for v in values:
-        samples = _samples(campaign, extensions.apply(tables, ext, v), e, settings, seeds, runs, f"{candidate} = {v:g}")
+        samples = _samples(campaign, extensions.apply(tables, ext, v), e, settings, seeds, runs, f"{candidate} = {v:g}",
+                           tolerate=True)
         for s in settings:
             for k, obs in zip(seeds, samples[s]):
-                rows.append({"candidate": candidate, "value": float(v), "rubber_fraction": s.rubber_fraction,
-                             "seed": k, **{o: obs[o] for o in observables_of(s, sand) if o in obs}})
+                row = {"candidate": candidate, "value": float(v), "rubber_fraction": s.rubber_fraction, "seed": k}
+                if isinstance(obs, RunFailure):
+                    # a heap that failed as an outcome of its deck (a clogged funnel, no slope) is a
+                    # result at that value: kept as a row with its reason and no observables
+                    rows.append({**row, "failure": obs.reason})
+                else:
+                    rows.append({**row, **{o: obs[o] for o in observables_of(s, sand) if o in obs}, "failure": None})
     return rows
 
 

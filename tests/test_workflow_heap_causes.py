@@ -26,6 +26,7 @@ diagnosis; no heap is simulated (asserted).
 """
 
 import json
+from pathlib import Path
 
 import pytest
 import yaml
@@ -251,3 +252,19 @@ def test_design_runs_at_a_design_point_are_the_designs_banked_heaps(heap_causes)
     with pytest.raises(Exception, match="outside its range"):
         diagnosis_study.design_runs(work, "default", "pp_restitution", [1.5], [0.0], [0], csvs, runs,
                                     Campaign(1, cached_only=True))
+    # a heap that failed as an outcome of its deck (its failure recorded, as `execute_or_failure`
+    # records a clog) is a row with its reason, not the end of the command
+    from post import config, extensions
+    from post.diagnosis_runs import FAILED, Setting, prepare
+    from post.restitution import restitution_of
+
+    tables = config.load_tables(work, "default")
+    e = restitution_of(csvs, tables["repose"]["heap"]["restitution_mapping"])
+    ext = extensions.load_extensions(tables, work)["pp_restitution"]
+    job = prepare(extensions.apply(tables, ext, 0.45), e, Setting("heap", rubber_fraction=0.75), 7, runs)
+    Path(job.workdir).mkdir(parents=True, exist_ok=True)
+    (Path(job.workdir) / FAILED).write_text(json.dumps({"key": job.key, "reason": "it clogged", "error": "HeapFailure"}))
+    rows = diagnosis_study.design_runs(work, "default", "pp_restitution", [0.45], [0.75], [7], csvs, runs,
+                                       Campaign(1, cached_only=True))
+    assert rows == [{"candidate": "pp_restitution", "value": 0.45, "rubber_fraction": 0.75, "seed": 7,
+                     "failure": "it clogged"}]
