@@ -782,8 +782,10 @@ def main(argv: list[str] | None = None) -> int:
                                args.restitution, Path(args.runs), campaign)
         except (ValueError, MissingRuns, config.TableError, DegenerateRun, LiggghtsError) as err:
             return cli.fail(str(err))
-        write_csv(pd.DataFrame(rows), Path(args.out))
-        print(pd.DataFrame(rows).to_string(index=False))
+        frame = pd.DataFrame(rows)
+        frame = frame[[c for c in frame.columns if c != "failure"] + ["failure"]]   # observables first
+        write_csv(frame, Path(args.out))
+        print(frame.to_string(index=False))
         print(f"{campaign.new_runs} new runs; keep them: python -m post.bank add --runs {args.runs}")
         return 0
     if args.command == "power-table":
