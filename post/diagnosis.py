@@ -124,7 +124,8 @@ __all__ = [
     "NOT_PREDICTED", "RULES", "size_artefact", "likelihood", "Likelihood", "moves", "verdict_of",
     "Thresholds", "load_thresholds",
     "Discrepancy", "Residuals", "residuals",
-    "Design", "design_points", "Surrogate", "fit_surrogate", "constant_surrogate", "PooledCorrelation", "pooled_correlation",
+    "Design", "design_points", "Surrogate", "fit_surrogate", "constant_surrogate", "DesignHoldout", "design_holdout",
+    "PooledCorrelation", "pooled_correlation",
     "held_in_by_condition", "ParameterFit", "fit_parameter", "Evidence", "evidence",
     "predictive", "Heldout", "cross_validated", "CandidateResult", "assess_candidate",
     "CandidateVerdict", "Decision", "name_cause", "Proposal", "next_measurement",
@@ -499,6 +500,62 @@ def constant_surrogate(x_design, values, *, log_x: bool = False) -> Surrogate:
     return Surrogate(x_design=x, point_means=np.array([v.mean()]), point_n=np.array([len(v)]), degree=0,
                      log_x=log_x, center=float(center), scale=float(scale), coefficients=np.array([v.mean()]),
                      covariance=np.array([[sd**2 / len(v)]]), pooled_sd=sd, dof=len(v) - 1, lack_of_fit_p=math.nan)
+
+
+@dataclass(frozen=True)
+class DesignHoldout:
+    """Each design point predicted by the surrogate fitted to the other points (`design_holdout`).
+
+    ``x_design`` (J,) the design's points; ``z`` (J,) the held-out point's mean minus the reduced
+    fit's prediction there, over the standard error of that difference (the prediction's and the
+    point mean's, s / sqrt(n), s the reduced fit's pooled sd); ``dof`` (J,) the reduced fit's degrees
+    of freedom; ``p`` (J,) two-sided, from Student's t. NaN (dof 0) where the other points cannot
+    be fitted. ``p_bonferroni`` the smallest p times the points tested (at most 1).
+    """
+
+    x_design: np.ndarray
+    z: np.ndarray
+    dof: np.ndarray
+    p: np.ndarray
+    p_bonferroni: float
+
+
+def design_holdout(x_design, samples_per_point: Sequence, *, degree: int = 2, log_x: bool = False) -> DesignHoldout:
+    """Leave-one-design-point-out check of a polynomial surrogate (`fit_surrogate`'s arguments).
+
+    The lack-of-fit F test asks whether the point means scatter about the polynomial more than the
+    seeds do; this asks whether the polynomial through the other points predicts each point, the
+    range's ends included (an extrapolation by one spacing), which is where a response that bends
+    away from a quadratic shows first. Under a correct polynomial and Gaussian seed noise each z is
+    exactly Student-t with the reduced fit's dof (the held-out values are independent of that fit).
+    Refuses a design that leaves no point out with a fit (fewer than degree + 3 points, or a
+    single replicated point: removing it leaves no pure error).
+    """
+    x = np.asarray(x_design, dtype=float)
+    if len(x) != len(samples_per_point):
+        raise ValueError(f"{len(x)} design points but samples for {len(samples_per_point)}")
+    if len(x) < degree + 3:
+        raise ValueError(f"a degree-{degree} surrogate needs at least {degree + 3} design points to hold one out "
+                         f"and still test its fit, got {len(x)}")
+    z, dof, p = np.full(len(x), math.nan), np.zeros(len(x), dtype=int), np.full(len(x), math.nan)
+    for j in range(len(x)):
+        keep = [k for k in range(len(x)) if k != j]
+        try:
+            reduced = fit_surrogate(x[keep], [samples_per_point[k] for k in keep], degree=degree, log_x=log_x)
+        except ValueError:
+            continue
+        held = np.asarray(samples_per_point[j], dtype=float).ravel()
+        mean, se = reduced.predict([x[j]])
+        se_diff = math.hypot(float(se[0]), reduced.pooled_sd / math.sqrt(len(held)))
+        z[j] = (held.mean() - float(mean[0])) / se_diff
+        dof[j] = reduced.dof
+        p[j] = 2.0 * float(stats.t.sf(abs(z[j]), reduced.dof))
+    tested = np.isfinite(p)
+    if not tested.any():
+        raise ValueError("no design point can be held out: the other points leave no seed spread to fit with "
+                         "(replicate more than one point)")
+    return DesignHoldout(x_design=x, z=z, dof=dof, p=p,
+                         p_bonferroni=min(1.0, float(np.nanmin(p)) * int(tested.sum())))
 
 
 @dataclass(frozen=True)

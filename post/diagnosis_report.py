@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from post import measured
+from post import diagnosis, measured
 from post.plotting import pyplot
 
 __all__ = ["report", "dropped_proposal_line", "evidence_record", "plot_residuals", "plot_candidates", "plot_surrogates", "plot_heldout",
@@ -41,6 +41,21 @@ def dropped_proposal_line(f: dict) -> str:
 
 def _finite(x):
     return None if x is None or not math.isfinite(float(x)) else float(x)
+
+
+def _design_holdout_p(candidate: dict, design) -> list:
+    """Per measurement, `post.diagnosis.design_holdout`'s Bonferroni p of its surrogate (None for a
+    measurement the candidate leaves unchanged, or a design too small to hold a point out)."""
+    out = []
+    for i, values in enumerate(candidate["design_values"]):
+        if i in set(candidate.get("unchanged", ())):
+            out.append(None)
+            continue
+        try:
+            out.append(float(diagnosis.design_holdout(design.points, values, log_x=design.log).p_bonferroni))
+        except ValueError:
+            out.append(None)
+    return out
 
 
 def evidence_record(r, verdict, candidate: dict, design_note: str, chi2_fitted: float, moves: list[int]) -> dict:
@@ -72,6 +87,9 @@ def evidence_record(r, verdict, candidate: dict, design_note: str, chi2_fitted: 
             "design": design.describe() + design_note,
             "lack_of_fit_p_min": min((s.lack_of_fit_p for s in candidate["surrogates"] if math.isfinite(s.lack_of_fit_p)),
                                      default=None),
+            # each design point predicted by the surrogate through the others (Bonferroni over the
+            # points), per measurement: reported, read by no naming rule
+            "design_holdout_p": _design_holdout_p(candidate, design),
             # measurements (0-based rows) whose decks the candidate leaves unchanged: constant surrogates
             "unchanged": list(candidate["unchanged"]),
             # in-sample, at the fitted value: how much of the baseline's misfit the candidate can
@@ -150,6 +168,19 @@ def report(d: dict) -> str:
                      f"({ev['interval_kind']}) | {ev['chi2_fitted']:.1f} ({fit_p}) | {'no' if ev.get('rejected') else 'yes'} | "
                      f"{ev.get('discrepancy_tau', 0.0):.2g} | {', '.join(map(str, ev['moves'])) or '-'} | {testable} | "
                      f"{ev['log10_bayes']:+.2f} | {gain} |")
+    holdout = {name: [p for p in ev.get("design_holdout_p") or [] if p is not None] for name, ev in d["evidence"].items()}
+    if any(holdout.values()):
+        lines += ["", "Surrogates' shape: each design point predicted by the surrogate through the others; the "
+                      "smallest p over the points (Bonferroni) and over the measurements (times their count). "
+                      "Small: the polynomial does not follow the candidate's own runs, and its fit, interval and "
+                      "emulated power are in doubt (reported, read by no naming rule).", ""]
+        for name, ps in sorted(holdout.items()):
+            if ps:
+                i = int(np.argmin(ps))
+                worst = [j for j, p in enumerate(d["evidence"][name]["design_holdout_p"]) if p is not None][i]
+                row = d["baseline"]["measurements"][worst]
+                lines.append(f"- {name}: {min(1.0, min(ps) * len(ps)):.3g} (smallest at #{row['index']}, "
+                             f"{_short(row)})")
     if d["gain"]:
         g = d["gain"]
         fmt = lambda x: "n/a" if x is None else f"{x:.3g}"
