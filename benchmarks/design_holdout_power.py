@@ -48,14 +48,16 @@ def main(argv=None) -> int:
     print(f"{a.candidate}, measurement {a.measurement} ({label.get('observable')}, {label.get('conditions')}): "
           f"points {np.round(points, 4).tolist()}, means {np.round(means, 2).tolist()}, seed sd {sd:.3f}")
     real = dg.design_holdout(points, [pe.samples_with_moments(m, s, k) for m, s, k in
-                                      zip(means, ev["design_sds"][a.measurement], emulated.point_counts[a.measurement])])
+                                      zip(means, ev["design_sds"][a.measurement], emulated.point_counts[a.measurement])],
+                             log_x=emulated.design.log)
     print(f"the design as run: z {np.round(real.z, 2).tolist()}, p over points {real.p_bonferroni:.3f}")
     rng = np.random.default_rng(a.rng)
     print("| seeds per point | p < 0.05 | p < 0.01 | p < 0.01 over all measurements |")
     print("|---|---|---|---|")
     for per_point in a.seeds_per_point:
         counts = [max(per_point, baseline_n) if j == j0 else per_point for j in range(len(points))]
-        p = np.array([dg.design_holdout(points, [m + sd * rng.standard_normal(k) for m, k in zip(means, counts)]).p_bonferroni
+        p = np.array([dg.design_holdout(points, [m + sd * rng.standard_normal(k) for m, k in zip(means, counts)],
+                                        log_x=emulated.design.log).p_bonferroni
                       for _ in range(a.designs)])
         cells = []
         for hits in (p < 0.05, p < 0.01, np.minimum(1.0, p * n_measurements) < 0.01):
